@@ -5,11 +5,21 @@ location and speed -> Kawazoe prediction at the estimate (and at the truth
 when the simulator's ground truth is known) -> event record (JSON-ready dict,
 schema ``racket_impact/event`` v1) + aligned predicted/measured waveforms.
 
+Two stages, so that a live consumer can start the costly part early: the
+inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window`)
+read only the samples up to the estimator's ``input_post_s`` after the onset,
+and can run on the detector's early window while the rest of the window is
+still being recorded; :meth:`ImpactPipeline.process` then finishes the record
+from the whole window, reusing that stage only when its input samples are
+exactly the whole window's (otherwise it estimates again), so both routes
+give the same record.
+
 No ROS imports: the impact node calls :meth:`ImpactPipeline.process` for each
 window it detects; ``racket-impact analyze`` does the same over a bag.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence
@@ -19,7 +29,7 @@ import numpy as np
 from racket_impact_ros import config
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.signal.detect import DetectorConfig, ImpactDetector, ImpactWindow, stream_blocks
-from racket_impact_ros.signal.inverse import make_estimator
+from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
 EVENT_SCHEMA = 'racket_impact/event'
@@ -27,6 +37,8 @@ EVENT_VERSION = 1
 #: Sample rate below which the contact (~4-5 ms) is not resolved for prediction.
 MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
+#: Early windows reach this far (s) past the estimator's input_post_s (float-rounding room).
+EARLY_WINDOW_MARGIN_S = 0.001
 #: Prediction scalars whose uncertainty is propagated from the estimate.
 SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
               'reduced_mass_kg', 'grip_peak_accel_mps2', 'wrist_peak_accel_mps2', 'elbow_peak_accel_mps2')
@@ -57,6 +69,31 @@ class ImpactResult:
 
     event: dict
     waveforms: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
+
+
+@dataclass
+class WindowEstimate:
+    """The estimate stage of one impact (:meth:`ImpactPipeline.estimate_window`).
+
+    estimate: the inverse estimate, its own flags only; prediction / prediction_sigma:
+    the predictor at the estimate and the propagated 1-sigma (None when the estimate is
+    unusable); inputs: the samples it read, per sensor (times s after the onset,
+    shock-axis m/s^2, rate Hz); elapsed_s: wall time of the stage (s).
+    """
+
+    estimate: Estimate
+    prediction: Optional[dict]
+    prediction_sigma: Optional[dict]
+    inputs: Dict[str, tuple]
+    elapsed_s: float
+
+    def read_the_same(self, inputs: Dict[str, tuple]) -> bool:
+        """Whether ``inputs`` (same layout) hold exactly the samples this stage read."""
+        if inputs.keys() != self.inputs.keys():
+            return False
+        return all(mine[2] == theirs[2] and np.array_equal(mine[0], theirs[0], equal_nan=True)
+                   and np.array_equal(mine[1], theirs[1], equal_nan=True)
+                   for mine, theirs in ((self.inputs[s], inputs[s]) for s in inputs))
 
 
 def _finite_or_none(value) -> Optional[float]:
@@ -108,7 +145,10 @@ class ImpactPipeline:
     """Detection-to-event processing for one racket/ball/strings/arm/layout."""
 
     def __init__(self, presets: PresetNames = PresetNames(), detector_config: Optional[DetectorConfig] = None,
-                 support: str = 'free'):
+                 support: str = 'free', early_windows: bool = False):
+        """early_windows: have the detector hand out early windows reaching just past the
+        estimator's ``input_post_s`` (for :meth:`estimate_window` while the window fills; live
+        use), when that is shorter than the detector's post-trigger window."""
         self.presets = presets
         self.objects = presets.resolve()
         self.predictor = Predictor(**self.objects)
@@ -120,20 +160,51 @@ class ImpactPipeline:
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,
                                min(racket.length_m - 0.005,
                                    racket.face_centre_from_grip_end_m + racket.face_half_length_m + 0.01)))
+        early_post_s = self.estimator.input_post_s + EARLY_WINDOW_MARGIN_S
+        if early_windows and early_post_s < self.detector_config.post_trigger_s:
+            self.detector_config = dataclasses.replace(self.detector_config, early_post_s=early_post_s)
 
     def new_detector(self) -> ImpactDetector:
         """A fresh streaming detector with this pipeline's settings."""
         return ImpactDetector(self.detector_config)
 
-    def process(self, window: ImpactWindow, truth: Optional[dict] = None) -> ImpactResult:
-        """Turn one detected window into an event record and waveforms."""
+    def estimate_window(self, window) -> WindowEstimate:
+        """The estimate stage: inverse estimate and prediction at it, from the samples up to
+        ``estimator.input_post_s`` after the onset of ``window`` (an ImpactWindow or the
+        detector's EarlyWindow: anything with per-sensor ``windows``)."""
+        started = time.perf_counter()
+        inputs = self._estimate_inputs(*self._measured(window))
+        estimate = self.estimator.estimate({s: i[0] for s, i in inputs.items()}, {s: i[1] for s, i in inputs.items()},
+                                           {s: i[2] for s, i in inputs.items()})
+        prediction, sigma = self._predict_with_sigma(estimate) if estimate.ok else (None, None)
+        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started)
+
+    def _estimate_inputs(self, measured, times, rates) -> Dict[str, tuple]:
+        """Per sensor (times s, shock-axis m/s^2, rate Hz) of the samples the estimator reads."""
+        out = {}
+        for sensor in measured:
+            keep = self.estimator.input_mask(times[sensor])
+            out[sensor] = (times[sensor][keep], measured[sensor][keep], rates[sensor])
+        return out
+
+    def process(self, window: ImpactWindow, truth: Optional[dict] = None,
+                early: Optional[WindowEstimate] = None) -> ImpactResult:
+        """Turn one detected window into an event record and waveforms.
+
+        early: the estimate stage already run on this impact's early window; used only when
+        it read exactly the samples this window holds up to ``estimator.input_post_s``.
+        """
         started = time.perf_counter()
         flags = list(window.flags)
         measured, times, rates = self._measured(window)
         low_rate = any(rate < MIN_FIDELITY_RATE_HZ for rate in rates.values())
         if low_rate and 'low_sample_rate' not in flags:
             flags.append('low_sample_rate')
-        estimate = self.estimator.estimate(times, measured, rates, flags=tuple(flags))
+        if early is None or not early.read_the_same(self._estimate_inputs(measured, times, rates)):
+            early = self.estimate_window(window)
+        else:
+            started -= early.elapsed_s   # processing_time_s: both stages
+        estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))
         flags.extend(f for f in estimate.flags if f not in flags)
         event = {
             'schema': EVENT_SCHEMA,
@@ -154,7 +225,7 @@ class ImpactPipeline:
         }
         waveforms: Dict[str, Dict[str, np.ndarray]] = {}
         if estimate.ok:
-            event['prediction'], event['prediction_sigma'] = self._predict_with_sigma(estimate)
+            event['prediction'], event['prediction_sigma'] = early.prediction, early.prediction_sigma
             shifted = {s: times[s] - estimate.onset_shift_s for s in times}
             for sensor in times:
                 model = self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps, shifted[sensor])

@@ -7,23 +7,32 @@ it briefly for its ground-truth record when a truth publisher exists, runs
 The inverse fit (10-20 ms per impact) therefore never holds the executor:
 input keeps being taken while an impact is processed (the GIL is switched
 every few ms between the two threads). Windows are processed strictly in
-the order they were detected, so event ids come out in order. ROS-free.
+the order they were detected, so event ids come out in order.
+
+Early windows (the detector's first ``early_post_s`` after an onset) go in
+through :meth:`WindowWorker.submit_early`: the worker runs ``prepare`` on
+them (the pipeline's estimate stage) as soon as they arrive, while the rest
+of the window is still being recorded, and hands the result to ``process``
+with the impact's whole window (matched on the onset), so that after the
+window closes only the short final stage is left. ROS-free.
 """
 from __future__ import annotations
 
 import queue
 import threading
 import time
-from collections import deque
-from typing import Callable, Deque, Iterable, Optional, Tuple
+from collections import OrderedDict, deque
+from typing import Any, Callable, Deque, Iterable, Optional, Tuple
 
 import numpy as np
 
 from racket_impact_ros.pipeline import ImpactResult, TruthIndex
-from racket_impact_ros.signal.detect import ImpactWindow
+from racket_impact_ros.signal.detect import EarlyWindow, ImpactWindow
 
 _WAKE = object()   # queue item: a truth record arrived, look at the held windows again
 _STOP = object()   # queue item: process what is left without waiting, then end
+#: early results kept for their whole windows (oldest dropped beyond this)
+PREPARED_LIMIT = 64
 
 
 class WindowWorker:
@@ -33,14 +42,23 @@ class WindowWorker:
     sends it; on_error(exc) is told about a window whose processing raised
     (the window is dropped, the worker goes on). truth_wait_s (s): longest
     hold of a window for its truth record while ``expect_truth`` is set.
+    prepare(early_window) -> any: work done on an early window; its result
+    is passed as process(window, truth, prepared) for the whole window of
+    the same onset (a failing prepare is counted in ``prepare_errors`` and
+    the whole window is processed without it).
     """
 
-    def __init__(self, process: Callable[[ImpactWindow, Optional[dict]], ImpactResult],
+    def __init__(self, process: Callable[..., ImpactResult],
                  publish: Callable[[ImpactResult], None], truth_wait_s: float,
-                 on_error: Callable[[BaseException], None] = lambda exc: None, history: int = 1000):
+                 on_error: Callable[[BaseException], None] = lambda exc: None, history: int = 1000,
+                 prepare: Optional[Callable[[EarlyWindow], Any]] = None):
         self._process = process
         self._publish = publish
         self._on_error = on_error
+        self._prepare = prepare
+        self._prepared: 'OrderedDict[int, Any]' = OrderedDict()
+        self.prepare_errors = 0
+        self.prepared_used = 0
         self.truth_wait_s = float(truth_wait_s)
         self.expect_truth = False
         self._truth = TruthIndex()
@@ -81,6 +99,13 @@ class WindowWorker:
                 self._outstanding += 1
             self._queue.put((time.monotonic(), window))
 
+    def submit_early(self, windows: Iterable[EarlyWindow]) -> None:
+        """Queue early windows for ``prepare`` (called from the executor thread; ignored without one)."""
+        if self._prepare is None:
+            return
+        for window in windows:
+            self._queue.put(window)
+
     def close(self, timeout_s: float = 30.0) -> bool:
         """Process everything still queued or held without waiting for truth; True when done in time."""
         self._queue.put(_STOP)
@@ -103,6 +128,8 @@ class WindowWorker:
             item = self._next_item(stopping)
             if item is _STOP:
                 stopping = True
+            elif isinstance(item, EarlyWindow):
+                self._run_prepare(item)
             elif item is not None and item is not _WAKE:
                 self._held.append(item)
             self._drain(force=stopping)
@@ -133,10 +160,24 @@ class WindowWorker:
             self._held.popleft()
             self._handle(submitted, window, truth)
 
+    def _run_prepare(self, window: EarlyWindow) -> None:
+        try:
+            self._prepared[window.onset_ns] = self._prepare(window)
+        except Exception:  # noqa: BLE001 - the whole window is processed without it
+            self.prepare_errors += 1
+            return
+        while len(self._prepared) > PREPARED_LIMIT:
+            self._prepared.popitem(last=False)
+
     def _handle(self, submitted: float, window: ImpactWindow, truth: Optional[dict]) -> None:
         started = time.perf_counter()
+        prepared = self._prepared.pop(window.onset_ns, None)
         try:
-            result = self._process(window, truth)
+            if prepared is None:
+                result = self._process(window, truth)
+            else:
+                self.prepared_used += 1
+                result = self._process(window, truth, prepared)
             processed = time.perf_counter() - started
             self._publish(result)
             with self._count_lock:

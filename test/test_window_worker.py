@@ -109,3 +109,39 @@ def test_incomplete_truth_refused():
     assert not worker.add_truth({'impact_time_ns': 0})
     assert worker.truth_rejected == 1
     worker.close()
+
+
+def test_early_windows_are_prepared_and_handed_to_their_whole_window():
+    published = []
+    prepared_for = []
+
+    def prepare(early):
+        prepared_for.append(early.onset_ns)
+        if early.onset_ns == 2:
+            raise ValueError('bad early window')
+        return f'prepared {early.onset_ns}'
+
+    def process(win, truth, prepared=None):
+        return (win.onset_ns, prepared)
+
+    from racket_impact_ros.signal.detect import EarlyWindow
+    worker = WindowWorker(process, published.append, truth_wait_s=0.0, prepare=prepare)
+    worker.submit_early([EarlyWindow(1, {}), EarlyWindow(2, {})])
+    worker.submit([window(1), window(2), window(3)])
+    assert wait_until(lambda: len(published) == 3)
+    assert worker.close()
+    assert prepared_for == [1, 2]
+    # onset 1 reuses its early result; 2's prepare failed and 3 had none: processed without
+    assert published == [(1, 'prepared 1'), (2, None), (3, None)]
+    assert worker.prepared_used == 1 and worker.prepare_errors == 1
+
+
+def test_early_windows_are_ignored_without_a_prepare_step():
+    rec = Recorder()
+    from racket_impact_ros.signal.detect import EarlyWindow
+    worker = WindowWorker(rec.process, rec.publish, truth_wait_s=0.0)
+    worker.submit_early([EarlyWindow(1, {})])
+    worker.submit([window(1)])
+    assert wait_until(lambda: len(rec.published) == 1)
+    assert worker.close()
+    assert rec.published == [(1, None)] and worker.prepared_used == 0

@@ -59,7 +59,9 @@ class ImpactPredictor(Node):
             max_wait_s=d('max_wait_s', 0.25, 'Longest wait for a lagging sensor before flagging it (s).', lo=0.0,
                          hi=10.0, read_only=True),
         )
-        self.pipeline = ImpactPipeline(presets, detector, support=support)
+        early = d('early_estimate', True, 'Start the inverse estimate once the data reach its own end '
+                  '(input_post_s after the onset), while the post-trigger window is still filling.', read_only=True)
+        self.pipeline = ImpactPipeline(presets, detector, support=support, early_windows=early)
         self.detector = self.pipeline.new_detector()
         depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
                   lo=0, hi=100000, read_only=True)
@@ -88,7 +90,8 @@ class ImpactPredictor(Node):
                          'publisher exists (s).', lo=0.0, hi=10.0, read_only=True)
         self.use_truth = use_truth
         # detection runs in the callbacks; the inverse fit and prediction in the worker's thread
-        self.worker = WindowWorker(self.pipeline.process, self._publish, truth_wait_s, on_error=self._on_process_error)
+        self.worker = WindowWorker(self.pipeline.process, self._publish, truth_wait_s, on_error=self._on_process_error,
+                                   prepare=self.pipeline.estimate_window)
         if use_truth:
             self.create_subscription(String, self.truth_topic, self._on_truth, qos_from(True, 1000), raw=True)
         self.events_pub = self.create_publisher(String, d('events_topic', EVENTS_TOPIC, 'Event records (JSON).',
@@ -144,7 +147,10 @@ class ImpactPredictor(Node):
             self._emit(self.detector.flush())
 
     def _emit(self, windows) -> None:
-        """Hand detected windows to the worker (it holds each briefly for its truth record)."""
+        """Hand early windows, then detected windows to the worker (it holds each briefly for its truth record)."""
+        early = self.detector.take_early()
+        if early:
+            self.worker.submit_early(early)
         if windows:
             self.worker.submit(windows)
 
@@ -200,7 +206,9 @@ class ImpactPredictor(Node):
                                   message=f'{errors} impacts failed to process' if errors else 'ok')
         status.values = [KeyValue(key='events', value=str(self.events)),
                          KeyValue(key='impacts_pending', value=str(stats['impacts_pending'] + self.worker.outstanding)),
-                         KeyValue(key='processing_errors', value=str(errors))]
+                         KeyValue(key='processing_errors', value=str(errors)),
+                         KeyValue(key='early_estimates_used', value=str(self.worker.prepared_used)),
+                         KeyValue(key='early_estimate_errors', value=str(self.worker.prepare_errors))]
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),

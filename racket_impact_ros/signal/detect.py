@@ -102,6 +102,7 @@ _RANGES = {
     'contact_time_s': (0.0005, 0.05),
     'process_interval_s': (0.0, 1.0),
     'bridge_gap_s': (0.0, 1.0),
+    'early_post_s': (0.0, 2.0),
 }
 
 
@@ -148,6 +149,9 @@ class DetectorConfig:
     contact_time_s: float = 0.0045
     process_interval_s: float = 0.01
     bridge_gap_s: float = 0.1
+    #: > 0: also hand out early windows, [onset - pre_trigger_s, onset + early_post_s], as soon as
+    #: every sensor's data reach their end (``ImpactDetector.take_early``); 0: none
+    early_post_s: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -160,6 +164,9 @@ class DetectorConfig:
         if self.band_high_hz <= self.band_low_hz:
             raise ValueError(f'DetectorConfig.band_high_hz must be > band_low_hz ({self.band_low_hz}), '
                              f'got {self.band_high_hz}')
+        if self.early_post_s >= self.post_trigger_s:
+            raise ValueError(f'DetectorConfig.early_post_s must be below post_trigger_s ({self.post_trigger_s}) '
+                             f'or 0, got {self.early_post_s}')
         if self.release_ratio > self.threshold_ratio:
             raise ValueError(f'DetectorConfig.release_ratio must be in [1, threshold_ratio={self.threshold_ratio}], '
                              f'got {self.release_ratio}')
@@ -225,6 +232,17 @@ class ImpactWindow:
     flags: List[str]
     onset_method: str = 'ramp_fit'
     peak_band_mps2: float = 0.0
+
+
+@dataclass
+class EarlyWindow:
+    """The first part of an impact's windows, [onset - pre_trigger_s, onset + early_post_s] on
+    every sensor, handed out before the whole window has closed (no impact id yet: the
+    ImpactWindow emitted later has the same ``onset_ns``). Lets a consumer start work that
+    reads only this part (the inverse estimate) while the rest of the window is recorded."""
+
+    onset_ns: int
+    windows: Dict[str, SensorWindow]
 
 
 # --------------------------------------------------------------------------- front-end
@@ -517,7 +535,7 @@ class _FrontEnd:
 
 # --------------------------------------------------------------------------- detector
 class _Candidate:
-    __slots__ = ('sensor', 'info', 'trigger_ns', 'promoted', 'onset', 'windows', 'dropped')
+    __slots__ = ('sensor', 'info', 'trigger_ns', 'promoted', 'onset', 'windows', 'dropped', 'early_done')
 
     def __init__(self, sensor: str, info: dict, promoted: bool):
         self.sensor = sensor
@@ -527,6 +545,7 @@ class _Candidate:
         self.onset: Optional[OnsetEstimate] = None
         self.windows: Dict[str, SensorWindow] = {}
         self.dropped = False
+        self.early_done = False
 
 
 _FAR = 1 << 62
@@ -549,6 +568,7 @@ class ImpactDetector:
             self.frontends[s] = _FrontEnd(s, cfg, batch_s=min(0.1, cfg.post_trigger_s + cfg.max_wait_s))
         self._cands: List[_Candidate] = []
         self._ready: List[ImpactWindow] = []
+        self._early_ready: List[EarlyWindow] = []
         self._next_id = 0
         self._clock: Optional[int] = None
         self._arrival: Dict[str, float] = {}
@@ -569,6 +589,7 @@ class ImpactDetector:
         self._post = int(round(cfg.post_trigger_s * 1e9))
         self._wait = int(round(cfg.max_wait_s * 1e9))
         self._refr = int(round(cfg.refractory_s * 1e9))
+        self._early = int(round(cfg.early_post_s * 1e9))
 
     # ------------------------------------------------------------------ API
     def push(self, block: SampleBlock) -> None:
@@ -606,6 +627,15 @@ class ImpactDetector:
         if self._ready or self._cands:
             self._advance(now_ns)
         out, self._ready = self._ready, []
+        return out
+
+    def take_early(self) -> List[EarlyWindow]:
+        """Early windows found by the last poll()s (``early_post_s`` > 0), oldest first.
+
+        One per impact at most, and only when every sensor's data covered its end before the
+        whole window did (otherwise the ImpactWindow is the first the consumer sees of it).
+        """
+        out, self._early_ready = self._early_ready, []
         return out
 
     def flush(self) -> List[ImpactWindow]:
@@ -708,6 +738,8 @@ class ImpactDetector:
                     continue
             onset = cand.onset.onset_ns
             t0, t1 = onset - self._pre, onset + self._post
+            if self._early and not cand.early_done and not final:
+                self._cut_early(cand, onset, t0, t1)
             for s, b in self.buffers.items():
                 if s in cand.windows:
                     continue
@@ -760,6 +792,19 @@ class ImpactDetector:
         if est is None:
             est = OnsetEstimate(T, max(2.0 / fs, cfg.onset_search_s / 2), 'trigger', 0.0, 0.0)
         return est
+
+    def _cut_early(self, cand: _Candidate, onset: int, t0: int, t1: int) -> None:
+        """Cut the early windows once every sensor's committed data reach onset + early_post_s,
+        unless the whole window is complete by now anyway."""
+        te = onset + self._early
+        lasts = [b.last_ns for b in self.buffers.values()]
+        if cand.windows or any(last is None or last < te for last in lasts):
+            return
+        cand.early_done = True
+        if all(last >= t1 for last in lasts):
+            return
+        self._early_ready.append(EarlyWindow(int(onset), {s: self._cut(b, s, onset, t0, te)
+                                                          for s, b in self.buffers.items()}))
 
     def _cut(self, b: SensorBuffer, s: str, onset: int, t0: int, t1: int) -> SensorWindow:
         t, a, f = b.window(t0, t1)

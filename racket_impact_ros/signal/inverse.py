@@ -118,12 +118,18 @@ Method (and why)
    (the model is evaluated at exactly the retained sample times, so there is
    no aliasing question: the comparison is sample against sample).
 3. **Window**: from ``window_pre_s`` before the detected onset to
-   ``window_post_s`` after it (default -3 ms .. +20 ms): the rigid pulse
+   ``window_post_s`` after it (default -8 ms .. +20 ms): the rigid pulse
    lasts ~5 ms, the first mode's amplitude needs a few cycles (138 Hz:
    ~3 in 20 ms); later samples add mostly the model's mismatch: a 3 %
    frequency error accumulates 0.5 rad of phase in 20 ms, and the hand-held
    damping is uncertain to tens of %. (bench/bench_inverse.py's mismatched
    set: 13 mm / 10 % RMS with 30 ms, 11 mm / 6 % with 15 ms.)
+   Samples later than ``input_post_s`` = ``window_post_s`` +
+   ``input_margin_s`` (default 10 ms: room for the low-pass filter's edge,
+   enough down to 500 Hz sensors) are cut off before anything else, so an
+   estimate reads nothing past that time and can start as soon as the data
+   reach it (the live node does, while the detector's longer window is still
+   filling).
 4. **Weights**: each sensor's residuals are divided by sigma_s sqrt(tau_s).
    The grid (5.) uses sigma_s^2 = noise_s^2 + (``mismatch_fraction`` * rms of
    its signal)^2, noise_s from the pre-onset samples. The fit starts from
@@ -473,7 +479,7 @@ class ImpactEstimator:
                  rigid_forward: Any = 'auto', modal_scale_prior_sigma: Optional[Mapping[str, float]] = None,
                  xtol: float = 1e-5, ftol: float = 1e-6, contact_time_prior_sigma: float = 0.08,
                  consistency_check: bool = True, consistency_max_iter: int = 10, chi2_tol: float = 0.01,
-                 first_pass_max_iter: int = 8,
+                 first_pass_max_iter: int = 8, input_margin_s: float = 0.010,
                  cache_key: Any = None, cache: Optional[bool] = None, cache_dir: Optional[os.PathLike] = None):
         lo, hi = (float(b) for b in bounds_location_m)
         vlo, vhi = (float(b) for b in bounds_speed_mps)
@@ -493,6 +499,7 @@ class ImpactEstimator:
             ('max_time_scale_deviation', 0.0 <= max_time_scale_deviation <= 0.5, max_time_scale_deviation),
             ('time_scale_prior_sigma', time_scale_prior_sigma >= 0.0, time_scale_prior_sigma),
             ('saturation_run', int(saturation_run) >= 2, saturation_run),
+            ('input_margin_s', 0.002 <= input_margin_s <= 0.1, input_margin_s),
         ]
         for name, good, value in checks:
             if not good:
@@ -505,6 +512,7 @@ class ImpactEstimator:
         self.bounds_speed_mps = (vlo, vhi)
         self.window_pre_s = float(window_pre_s)
         self.window_post_s = float(window_post_s)
+        self.input_margin_s = float(input_margin_s)
         self.max_onset_shift_s = float(max_onset_shift_s)
         self.lowpass_hz = float(lowpass_hz)
         self.filter_order = int(filter_order)
@@ -981,6 +989,9 @@ class ImpactEstimator:
         if a.ndim == 2 and a.shape[1] == 3:
             a = a[:, SHOCK_AXIS]
         a = a.reshape(-1)
+        if t.size == a.size:
+            keep = self.input_mask(t)
+            t, a = t[keep], a[keep]
         if t.size != a.size or t.size < 16:
             flags.append(f'unusable_sensor:{name}')
             if t.size < 16:
@@ -1172,6 +1183,19 @@ class ImpactEstimator:
             out_flags.append('insufficient_data')
             out_flags.append(f'error:{type(exc).__name__}')
             return _nan_estimate(self.method, out_flags, self.sensors, time.perf_counter() - start)
+
+    @property
+    def input_post_s(self) -> float:
+        """Latest sample time (s after the onset) an estimate reads: ``window_post_s`` +
+        ``input_margin_s`` (room for the low-pass filter's edge). Later samples are cut off
+        first, so the estimate of a window does not depend on how far past this the window
+        reaches: a caller may estimate as soon as the data reach this time."""
+        return self.window_post_s + self.input_margin_s
+
+    def input_mask(self, times_s: np.ndarray) -> np.ndarray:
+        """Samples an estimate reads (bool, per sample time in s after the onset): all
+        but those later than ``input_post_s`` (non-finite times are kept: they are flagged)."""
+        return ~(np.asarray(times_s, dtype=float) > self.input_post_s)
 
     def _initial_sigma(self, p: _Prep) -> float:
         noise = p.noise if math.isfinite(p.noise) else 0.0

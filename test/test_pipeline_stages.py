@@ -1,0 +1,127 @@
+"""The pipeline's two stages: the estimate stage reads only the samples up to the
+estimator's input_post_s, the detector hands those out early, and the record made with
+an early estimate is the record made without it."""
+import numpy as np
+import pytest
+
+from racket_impact_ros.pipeline import ImpactPipeline
+from racket_impact_ros.signal.detect import DetectorConfig, stream_blocks
+from racket_impact_ros.sim.session import SessionPlan, simulate_session
+
+
+@pytest.fixture(scope='module')
+def session():
+    return simulate_session(SessionPlan.from_preset('default_lab', n_strokes=3, seed=21))
+
+
+@pytest.fixture(scope='module')
+def pipeline():
+    return ImpactPipeline(early_windows=True)
+
+
+@pytest.fixture(scope='module')
+def live(session, pipeline):
+    """The node's route: 10 ms blocks, poll after each, early windows taken as they come."""
+    detector = pipeline.new_detector()
+    seen = []   # ('early' | 'whole', window) in the order the detector handed them out
+    for block in stream_blocks(session.streams, 0.01):
+        detector.push(block)
+        whole = detector.poll()
+        seen += [('early', e) for e in detector.take_early()] + [('whole', w) for w in whole]
+    seen += [('whole', w) for w in detector.flush()]
+    return seen
+
+
+def _z(window, sensor):
+    return window.windows[sensor].times_s, window.windows[sensor].accel
+
+
+def test_the_early_window_comes_first_and_is_the_start_of_the_whole_window(live, pipeline, session):
+    early_post = pipeline.detector_config.early_post_s
+    assert pipeline.estimator.input_post_s < early_post < pipeline.detector_config.post_trigger_s
+    wholes = [w for kind, w in live if kind == 'whole']
+    assert len(wholes) == len(session.truth)
+    for position, (kind, whole) in enumerate(live):
+        if kind != 'whole':
+            continue
+        earlier = [w for k, w in live[:position] if k == 'early' and w.onset_ns == whole.onset_ns]
+        assert len(earlier) == 1
+        for sensor in whole.windows:
+            t_whole, a_whole = _z(whole, sensor)
+            t_early, a_early = _z(earlier[0], sensor)
+            prefix = t_whole <= early_post + 1e-9
+            assert t_early[-1] >= early_post - 2.0 / whole.windows[sensor].sample_rate_hz
+            np.testing.assert_array_equal(t_early, t_whole[prefix])
+            np.testing.assert_array_equal(a_early, a_whole[prefix])
+    assert len([w for k, w in live if k == 'early']) == len(wholes)
+
+
+def test_no_early_windows_unless_asked(session):
+    plain = ImpactPipeline()
+    assert plain.detector_config.early_post_s == 0.0
+    detector = plain.new_detector()
+    for block in stream_blocks(session.streams, 0.01):
+        detector.push(block)
+        detector.poll()
+        assert detector.take_early() == []
+
+
+def test_early_post_must_end_before_the_window(pipeline):
+    with pytest.raises(ValueError, match='early_post_s'):
+        DetectorConfig(post_trigger_s=0.03, early_post_s=0.03)
+
+
+def test_the_estimate_reads_nothing_after_input_post_s(live, pipeline):
+    whole = next(w for kind, w in live if kind == 'whole')
+    measured, times, rates = pipeline._measured(whole)
+    est = pipeline.estimator
+    base = est.estimate(times, measured, rates)
+    assert base.ok
+    late = {s: np.where(times[s] > est.input_post_s, measured[s] + 3000.0, measured[s]) for s in measured}
+    same = est.estimate(times, late, rates)
+    assert (same.location_m, same.relative_speed_mps, same.onset_shift_s) == \
+        (base.location_m, base.relative_speed_mps, base.onset_shift_s)
+    # and what it does read matters
+    inside = {s: np.where((times[s] > 0.002) & (times[s] < 0.004), measured[s] + 3000.0, measured[s])
+              for s in measured}
+    moved = est.estimate(times, inside, rates)
+    assert (moved.location_m, moved.relative_speed_mps) != (base.location_m, base.relative_speed_mps)
+
+
+def _without_timing(event):
+    event = dict(event, processing_time_s=None)
+    event['estimate'] = dict(event['estimate'], elapsed_s=None)
+    return event
+
+
+def test_a_record_made_with_its_early_estimate_is_the_record_made_without(live, pipeline, monkeypatch):
+    calls = []
+    real = pipeline.estimator.estimate
+    monkeypatch.setattr(pipeline.estimator, 'estimate', lambda *a, **k: calls.append(1) or real(*a, **k))
+    early = {w.onset_ns: pipeline.estimate_window(w) for kind, w in live if kind == 'early'}
+    assert len(calls) == len(early)
+    for whole in (w for kind, w in live if kind == 'whole'):
+        before = len(calls)
+        staged = pipeline.process(whole, None, early[whole.onset_ns])
+        assert len(calls) == before          # the early estimate was used, not redone
+        alone = pipeline.process(whole)
+        assert len(calls) == before + 1
+        assert _without_timing(staged.event) == _without_timing(alone.event)
+        for sensor, wave in staged.waveforms.items():
+            np.testing.assert_array_equal(wave['predicted'], alone.waveforms[sensor]['predicted'])
+
+
+def test_an_early_estimate_of_other_samples_is_not_used(live, pipeline):
+    kind_whole = [(k, w) for k, w in live]
+    first_early = next(w for k, w in kind_whole if k == 'early')
+    whole = next(w for k, w in kind_whole if k == 'whole' and w.onset_ns == first_early.onset_ns)
+    grip = first_early.windows['grip']
+    tampered_accel = grip.accel.copy()
+    tampered_accel[len(tampered_accel) // 2, 2] += 500.0
+    tampered = type(first_early)(first_early.onset_ns, dict(first_early.windows, grip=type(grip)(
+        grip.sensor, grip.times_s, tampered_accel, grip.sample_rate_hz, list(grip.flags), grip.start_ns, grip.end_ns)))
+    stale = pipeline.estimate_window(tampered)
+    staged = pipeline.process(whole, None, stale)
+    alone = pipeline.process(whole)
+    assert staged.event['estimate']['location_m'] == alone.event['estimate']['location_m']
+    assert stale.estimate.location_m != alone.event['estimate']['location_m']
