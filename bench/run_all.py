@@ -22,12 +22,13 @@ offline   a 10-minute [1-minute] simulated session, 3 sensors x 20 kHz, block
           process; a/b (target >= 0.5) and session time / b (target >= 300x).
 live      3 x 20 kHz block streams for 300 s [30 s] through accel_stream,
           impact_predictor and shock_report started as processes
-          (session_runner.node_command) on a private ROS domain, localhost only.
-          Drops from impact_predictor's /diagnostics (missing_samples +
-          out_of_order_dropped, and samples received against samples the
-          monitor saw); event latency (see below); CPU of each node from
-          /proc/PID/stat (utime + stime) between the first and the last
-          sensor block.
+          (session_runner.node_command) on a private ROS domain, localhost only,
+          twice: accel_stream simulating on the fly, and replaying a bag of the
+          same length in real time. Drops from impact_predictor's /diagnostics
+          (missing_samples + out_of_order_dropped, and samples received against
+          samples the monitor saw); event latency (see below); CPU of each node
+          and its child processes from /proc/PID/stat (utime + stime) between
+          the first and the last sensor block.
 imu       per-sample sensor_msgs/Imu streams, 3 sensors at 1, 2, 3, 5 kHz for
           60 s [15 s] each: drops, input lag, CPU; the highest rate with zero
           drops and no growing lag is the sustained rate (target >= 2 kHz).
@@ -361,13 +362,27 @@ def section_offline(cache: Path, work: Path, quick: bool) -> None:
 
 
 # --------------------------------------------------------------------------- live
-def _proc_cpu_s(pid: int) -> Optional[float]:
+def _stat_fields(pid: int) -> Optional[List[str]]:
     try:
         text = Path(f'/proc/{pid}/stat').read_text()
     except OSError:
         return None
-    fields = text[text.rindex(')') + 2:].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
+    return text[text.rindex(')') + 2:].split()
+
+
+def _proc_cpu_s(pid: int) -> Optional[float]:
+    """CPU (s) of a process and of its descendants (live ones and waited-for ones):
+    impact_predictor runs its pipeline in a child process."""
+    fields = _stat_fields(pid)
+    if fields is None:
+        return None
+    total = sum(int(f) for f in fields[11:15]) / TICK   # utime, stime, cutime, cstime
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            child = _stat_fields(int(entry.name))
+            if child is not None and int(child[1]) == pid:
+                total += _proc_cpu_s(int(entry.name)) or 0.0
+    return total
 
 
 class Monitor:
@@ -467,8 +482,11 @@ def _cpu_fraction(samples: list, t0: float, t1: float) -> Optional[float]:
 
 
 def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encoding: str,
-                 monitor_sensors: bool, qos_depth: Optional[int] = None) -> dict:
-    """One session through the three node processes; measurements of the run."""
+                 monitor_sensors: bool, qos_depth: Optional[int] = None, bag: Optional[Path] = None) -> dict:
+    """One session through the three node processes; measurements of the run.
+
+    bag: accel_stream replays this bag in real time instead of simulating on the fly (the
+    stream node then costs what a sensor driver would, not a simulator)."""
     from racket_impact_ros.session_runner import node_command
     from racket_impact_ros.streams import SENSORS
 
@@ -487,6 +505,9 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     stream = dict(source='sim', seed=1, rate_factor=1.0, sample_rate_hz=rate_hz, session_preset='default_lab',
                   sensor_set='lab', strokes=0, duration_s=float(duration_s),
                   wait_for_subscribers=2 if monitor_sensors else 1, wait_timeout_s=120.0, **encs)
+    if bag is not None:
+        stream = dict(source='bag', bag_path=str(bag), rate_factor=1.0,
+                      wait_for_subscribers=stream['wait_for_subscribers'], wait_timeout_s=120.0)
     if qos_depth:   # what-if: deeper reliable histories on the sensor topics (both ends)
         impact['qos_depth'] = qos_depth
         stream['qos_depth'] = qos_depth
@@ -635,11 +656,27 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     return res
 
 
-def section_live(work: Path, quick: bool) -> None:
+def section_live(cache: Path, work: Path, quick: bool) -> None:
     dur = 30.0 if quick else 300.0
-    log(f'live block session: 3 x 20 kHz for {dur:g} s')
-    r = live_session(work, 'block', dur, 20000.0, 'block', monitor_sensors=True)
-    RESULTS['live_block'] = r
+    log(f'live block session: 3 x 20 kHz for {dur:g} s, simulated on the fly')
+    RESULTS['live_block'] = r = live_session(work, 'block', dur, 20000.0, 'block', monitor_sensors=True)
+    table(f'Live block streams: 3 sensors x 20 kHz, {dur:g} s, rate_factor 1, simulated on the fly',
+          ['measure', 'value', 'target'], _live_rows(r),
+          note=f"data window {r['data_window_s']:.1f} s (first to last sensor block at the monitor); "
+               'accel_stream simulates the session on the fly, so its CPU includes the simulator, which '
+               'computes each stroke around its impact, on the same 2 cores as the fit.')
+    name = f'block_{int(dur)}s'
+    ensure_bag(cache, name, ['--duration', str(int(dur))])
+    log(f'live block session: 3 x 20 kHz for {dur:g} s, replayed from {name}')
+    RESULTS['live_block_replay'] = r = live_session(work, 'block_replay', dur, 20000.0, 'block',
+                                                    monitor_sensors=True, bag=cache / name)
+    table(f'Live block streams: 3 sensors x 20 kHz, {dur:g} s, rate_factor 1, replayed from a bag',
+          ['measure', 'value', 'target'], _live_rows(r),
+          note=f"data window {r['data_window_s']:.1f} s; accel_stream replays the bag's raw messages in real "
+               'time (the cost of a sensor driver, not of a simulator).')
+
+
+def _live_rows(r: dict) -> list:
     lat, late, pt = r.get('latency_ms') or {}, r.get('stream_lateness_ms') or {}, r['processing_ms']
     rows = [['dropped samples (missing + out of order, /diagnostics)', r['dropped'], '0'],
             ['samples the monitor saw - samples impact_predictor received', r['not_received'], '0'],
@@ -647,20 +684,18 @@ def section_live(work: Path, quick: bool) -> None:
             ['event latency after window close, median / p90 / p99 / max (ms)',
              f"{fmt(lat.get('median'), '.1f')} / {fmt(lat.get('p90'), '.1f')} / {fmt(lat.get('p99'), '.1f')} / "
              f"{fmt(lat.get('max'), '.1f')} (n={lat.get('n')})", 'p99 <= 20'],
-            ['pipeline.process() per event, median / p99 / max (ms)',
+            ['pipeline per event, both stages (processing_time_s), median / p99 / max (ms)',
              f"{fmt(pt['median'], '.1f')} / {fmt(pt['p99'], '.1f')} / {fmt(pt['max'], '.1f')}", ''],
             ['accel_stream pacing lateness (grip), median / p99 / max (ms)',
              f"{fmt(late.get('median'), '.1f')} / {fmt(late.get('p99'), '.1f')} / {fmt(late.get('max'), '.1f')}", ''],
             ['input lag growth / spread over the run (s)',
              f"{fmt(r['lag_growth_s'], '.3f')} / {fmt(r['lag_spread_s'], '.3f')}", '~0']]
     for n in ('accel_stream', 'impact_predictor', 'shock_report'):
-        rows.append([f'CPU {n} (fraction of one core)', fmt(r['cpu'][n], '.3f'), ''])
+        rows.append([f'CPU {n} incl. child processes (fraction of one core)', fmt(r['cpu'][n], '.3f'), ''])
     rows.append(['CPU of the three nodes together', fmt(r['cpu_total'], '.3f'), '<= 0.40'])
     rows.append(['CPU of this bench monitor (s, whole run)', fmt(r['bench_monitor_cpu_s'], '.1f'), ''])
     rows.append(['load average at start .. end', f"{r['load_start']} .. {r['load_end']}", ''])
-    table(f'Live block streams: 3 sensors x 20 kHz, {dur:g} s, rate_factor 1', ['measure', 'value', 'target'], rows,
-          note=f"data window {r['data_window_s']:.1f} s (first to last sensor block at the monitor); "
-               'accel_stream simulates the session on the fly, so its CPU includes the simulator.')
+    return rows
 
 
 def section_imu(work: Path, quick: bool) -> None:
@@ -842,7 +877,7 @@ def run_section(s: str, cache: Path, work: Path, quick: bool) -> None:
     if s == 'offline':
         section_offline(cache, work, quick)
     elif s == 'live':
-        section_live(work, quick)
+        section_live(cache, work, quick)
     elif s == 'imu':
         section_imu(work, quick)
     elif s == 'predict':

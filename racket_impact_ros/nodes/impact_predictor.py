@@ -24,6 +24,7 @@ from racket_impact_ros.derived import waveform_raw
 from racket_impact_ros.nodes.common import (WAVEFORM_DEPTH, ParameterChoices, declare, qos_from, record_qos, run_node,
                                             sensor_depth)
 from racket_impact_ros.pipeline import MIN_FIDELITY_RATE_HZ, ImpactPipeline, ImpactResult, PresetNames
+from racket_impact_ros.pipeline_process import PipelineProcess
 from racket_impact_ros.signal.detect import DetectorConfig
 from racket_impact_ros.window_worker import WindowWorker
 from racket_impact_ros.streams import (DIAGNOSTICS_TOPIC, ENCODINGS, EVENTS_TOPIC, SENSOR_TOPICS, SENSORS,
@@ -62,6 +63,14 @@ class ImpactPredictor(Node):
         early = d('early_estimate', True, 'Start the inverse estimate once the data reach its own end '
                   '(input_post_s after the onset), while the post-trigger window is still filling.', read_only=True)
         self.pipeline = ImpactPipeline(presets, detector, support=support, early_windows=early)
+        self.child = None
+        if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
+             'interpreter, another core); false: in a thread of this node.', read_only=True):
+            self.child = PipelineProcess(self.pipeline, early_windows=early)
+            if self.child.failed:
+                self.get_logger().warning(f'no child process for the pipeline ({self.child.failed}); '
+                                          'running it in a thread of this node')
+        stages = self.child or self.pipeline
         self.detector = self.pipeline.new_detector()
         depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
                   lo=0, hi=100000, read_only=True)
@@ -90,8 +99,8 @@ class ImpactPredictor(Node):
                          'publisher exists (s).', lo=0.0, hi=10.0, read_only=True)
         self.use_truth = use_truth
         # detection runs in the callbacks; the inverse fit and prediction in the worker's thread
-        self.worker = WindowWorker(self.pipeline.process, self._publish, truth_wait_s, on_error=self._on_process_error,
-                                   prepare=self.pipeline.estimate_window)
+        self.worker = WindowWorker(stages.process, self._publish, truth_wait_s, on_error=self._on_process_error,
+                                   prepare=stages.estimate_window)
         if use_truth:
             self.create_subscription(String, self.truth_topic, self._on_truth, qos_from(True, 1000), raw=True)
         self.events_pub = self.create_publisher(String, d('events_topic', EVENTS_TOPIC, 'Event records (JSON).',
@@ -208,7 +217,9 @@ class ImpactPredictor(Node):
                          KeyValue(key='impacts_pending', value=str(stats['impacts_pending'] + self.worker.outstanding)),
                          KeyValue(key='processing_errors', value=str(errors)),
                          KeyValue(key='early_estimates_used', value=str(self.worker.prepared_used)),
-                         KeyValue(key='early_estimate_errors', value=str(self.worker.prepare_errors))]
+                         KeyValue(key='early_estimate_errors', value=str(self.worker.prepare_errors)),
+                         KeyValue(key='pipeline_in_child_process', value=str(bool(self.child and self.child.in_child))),
+                         KeyValue(key='child_process_failure', value=(self.child.failed or '') if self.child else '')]
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),
@@ -228,6 +239,8 @@ class ImpactPredictor(Node):
             self.get_logger().error(f'flush at shutdown failed: {exc}')
         if not self.worker.close():
             self.get_logger().error('impacts still being processed at shutdown were lost')
+        if self.child is not None:
+            self.child.close()
 
 
 def main(args=None) -> int:

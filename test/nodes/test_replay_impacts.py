@@ -75,13 +75,18 @@ def test_flagged_bags_lose_nothing(bag_name):
         assert all('low_sample_rate' in e['flags'] for e in events)
 
 
-def processing_done(collector, strokes):
-    """impact_predictor's latest /diagnostics: every stroke published, nothing pending."""
+def processing_values(collector) -> dict:
+    """The values of impact_predictor's latest 'processing' diagnostics status ({} before any)."""
     raws = collector.raws('/diagnostics')
     if not raws:
-        return False
+        return {}
     array = deserialize_message(raws[-1], DiagnosticArray)
-    values = {kv.key: kv.value for st in array.status if st.name.endswith('processing') for kv in st.values}
+    return {kv.key: kv.value for st in array.status if st.name.endswith('processing') for kv in st.values}
+
+
+def processing_done(collector, strokes):
+    """impact_predictor's latest /diagnostics: every stroke published, nothing pending."""
+    values = processing_values(collector)
     return values.get('events') == str(strokes) and values.get('impacts_pending') == '0'
 
 
@@ -100,6 +105,10 @@ def test_a_subscriber_that_joins_after_the_session_still_gets_every_record():
     try:
         assert stream.wait(180.0) == 0
         assert collector.wait_for(lambda: processing_done(collector, strokes), 60.0)
+        # the node's default: the pipeline ran in its child process, which did not fail
+        diagnostics = processing_values(collector)
+        assert diagnostics['pipeline_in_child_process'] == 'True', diagnostics
+        assert diagnostics['child_process_failure'] == '' and diagnostics['processing_errors'] == '0'
         collector.subscribe(EVENTS_TOPIC, String)
         collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= strokes, 15.0)
     finally:

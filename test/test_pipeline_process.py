@@ -1,0 +1,80 @@
+"""The pipeline in a child process (the live node's default): same results as in the
+calling process, and a child that dies or never starts costs no impact."""
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from racket_impact_ros.pipeline import ImpactPipeline, TruthIndex
+from racket_impact_ros.pipeline_process import PipelineProcess
+from racket_impact_ros.signal.detect import stream_blocks
+from racket_impact_ros.sim.session import SessionPlan, simulate_session
+
+
+@pytest.fixture(scope='module')
+def pipeline():
+    return ImpactPipeline(early_windows=True)
+
+
+@pytest.fixture(scope='module')
+def windows(pipeline):
+    """(early windows, whole windows, truth index) of a short simulated session, live route."""
+    session = simulate_session(SessionPlan.from_preset('default_lab', n_strokes=2, seed=31))
+    detector = pipeline.new_detector()
+    early, whole = [], []
+    for block in stream_blocks(session.streams, 0.01):
+        detector.push(block)
+        whole += detector.poll()
+        early += detector.take_early()
+    whole += detector.flush()
+    assert len(early) == len(whole) == 2
+    return early, whole, TruthIndex(session.truth)
+
+
+@pytest.fixture()
+def child(pipeline):
+    stages = PipelineProcess(pipeline, early_windows=True)
+    yield stages
+    stages.close()
+
+
+def _untimed(event):
+    event = dict(event, processing_time_s=None)
+    event['estimate'] = dict(event['estimate'], elapsed_s=None)
+    return event
+
+
+def test_the_child_gives_the_records_of_the_calling_process(child, pipeline, windows):
+    assert child.in_child and child.failed is None
+    early, whole, truth = windows
+    for e, w in zip(early, whole):
+        remote = child.process(w, truth.match(w.onset_ns), child.estimate_window(e))
+        local = pipeline.process(w, truth.match(w.onset_ns), pipeline.estimate_window(e))
+        assert _untimed(remote.event) == _untimed(local.event)
+        assert remote.event['prediction_at_truth'] is not None
+        for sensor, wave in remote.waveforms.items():
+            np.testing.assert_array_equal(wave['predicted'], local.waveforms[sensor]['predicted'])
+            np.testing.assert_array_equal(wave['measured'], local.waveforms[sensor]['measured'])
+    assert child.in_child
+
+
+def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windows):
+    early, whole, _ = windows
+    child.estimate_window(early[0])
+    for pid in list(child._pool._processes):
+        os.kill(pid, signal.SIGKILL)
+    result = child.process(whole[0])
+    assert not child.in_child and 'BrokenProcessPool' in child.failed
+    assert _untimed(result.event) == _untimed(pipeline.process(whole[0]).event)
+    assert child.estimate_window(early[1]).estimate.ok      # and so on, in this process
+
+
+def test_a_child_that_does_not_start_in_time_leaves_the_work_here(pipeline, windows):
+    stages = PipelineProcess(pipeline, early_windows=True, start_timeout_s=1e-4)
+    try:
+        assert not stages.in_child and 'TimeoutError' in stages.failed
+        _, whole, _ = windows
+        assert stages.process(whole[1]).event['estimate']['location_m'] is not None
+    finally:
+        stages.close()
