@@ -12,11 +12,16 @@ pickles (about 0.1 MB per impact).
 
 If the child cannot be started or dies, every later call runs in the
 calling process on the ``fallback`` pipeline (the node's own), so an impact
-is never lost to it; ``failed`` says why. ROS-free.
+is never lost to it; ``failed`` says why. The child ends itself within
+``PARENT_POLL_S`` when its parent is gone (a node killed with SIGKILL
+leaves no orphan behind). ROS-free.
 """
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Optional
@@ -27,11 +32,21 @@ from racket_impact_ros.signal.detect import DetectorConfig
 
 #: The child process's pipeline (set once by ``_start`` in the child; never used in the parent).
 _CHILD_PIPELINE: Optional[ImpactPipeline] = None
+#: How often (s) the child checks that its parent still exists.
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Child thread: end the process once it has been re-parented (its parent died)."""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_POLL_S)
+    os._exit(0)
 
 
 def _start(presets: PresetNames, detector_config: DetectorConfig, support: str, early_windows: bool) -> None:
     """Child initializer: one BLAS thread, then the pipeline (the surrogate comes from the disk cache)."""
     global _CHILD_PIPELINE
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name='exit_with_parent', daemon=True).start()
     default_single_thread()
     _CHILD_PIPELINE = ImpactPipeline(presets, detector_config, support=support, early_windows=early_windows)
 

@@ -78,3 +78,41 @@ def test_a_child_that_does_not_start_in_time_leaves_the_work_here(pipeline, wind
         assert stages.process(whole[1]).event['estimate']['location_m'] is not None
     finally:
         stages.close()
+
+
+def test_the_child_ends_when_its_parent_is_killed(tmp_path):
+    """A node killed with SIGKILL must not leave its pipeline process behind."""
+    import subprocess
+    import sys
+    import time
+    script = tmp_path / 'parent.py'
+    script.write_text(
+        'import time\n'
+        'from racket_impact_ros.pipeline import ImpactPipeline\n'
+        'from racket_impact_ros.pipeline_process import PipelineProcess\n'
+        'if __name__ == "__main__":\n'
+        '    stages = PipelineProcess(ImpactPipeline(), early_windows=False)\n'
+        '    assert stages.in_child, stages.failed\n'
+        '    print(*stages._pool._processes, flush=True)\n'
+        '    time.sleep(600)\n')
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        child_pid = int(parent.stdout.readline().split()[0])
+        assert os.path.exists(f'/proc/{child_pid}')
+        parent.kill()
+        parent.wait(10)
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline and _alive(child_pid):
+            time.sleep(0.1)
+        assert not _alive(child_pid)
+    finally:
+        parent.kill()
+
+
+def _alive(pid: int) -> bool:
+    """Running (not gone and not a zombie)."""
+    try:
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except OSError:
+        return False

@@ -125,3 +125,23 @@ def test_an_early_estimate_of_other_samples_is_not_used(live, pipeline):
     alone = pipeline.process(whole)
     assert staged.event['estimate']['location_m'] == alone.event['estimate']['location_m']
     assert stale.estimate.location_m != alone.event['estimate']['location_m']
+
+
+def test_prediction_sigma_matches_monte_carlo_over_the_estimate_covariance(pipeline):
+    """The record's prediction_sigma (linear propagation by central differences) against the
+    spread of predictions at (location, speed) drawn from the same covariance."""
+    from racket_impact_ros.pipeline import SIGMA_KEYS
+    from racket_impact_ros.signal.inverse import Estimate
+    cov = np.diag([0.004 ** 2, 0.6 ** 2, 1e-8])
+    estimate = Estimate(0.57, 0.004, 31.0, 0.6, 0.0, 1e-4, {}, cov, True, 1, 'test')
+    _, sigma = pipeline._predict_with_sigma(estimate)
+    rng = np.random.default_rng(5)
+    draws = rng.multivariate_normal([0.57, 31.0], cov[:2, :2], size=300)
+    samples = [pipeline._predict_at(float(x), float(v)) for x, v in draws]
+    checked = 0
+    for key in ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N'):
+        assert key in SIGMA_KEYS
+        spread = float(np.std([s[key] for s in samples], ddof=1))
+        assert sigma[key] == pytest.approx(spread, rel=0.2), key
+        checked += 1
+    assert checked == 5
