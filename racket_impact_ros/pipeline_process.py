@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -44,8 +45,12 @@ def _exit_with_parent(parent_pid: int) -> None:
 
 
 def _start(presets: PresetNames, detector_config: DetectorConfig, support: str, early_windows: bool) -> None:
-    """Child initializer: one BLAS thread, then the pipeline (the surrogate comes from the disk cache)."""
+    """Child initializer: one BLAS thread, then the pipeline (the surrogate comes from the disk cache).
+
+    Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
+    stopped by its parent's shutdown (which first finishes the impacts still pending)."""
     global _CHILD_PIPELINE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name='exit_with_parent', daemon=True).start()
     default_single_thread()
     _CHILD_PIPELINE = ImpactPipeline(presets, detector_config, support=support, early_windows=early_windows)

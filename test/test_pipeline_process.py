@@ -59,6 +59,20 @@ def test_the_child_gives_the_records_of_the_calling_process(child, pipeline, win
     assert child.in_child
 
 
+def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
+    """SIGINT (a terminal's Ctrl-C reaches the whole group) is for the node, which then
+    still needs its child to finish the pending impacts."""
+    import time
+    early, _, _ = windows
+    pids = list(child._pool._processes)
+    for pid in pids:
+        os.kill(pid, signal.SIGINT)
+    time.sleep(1.0)   # let the child handle it before the next call
+    assert pids and all(_alive(pid) for pid in pids)
+    assert child.estimate_window(early[0]).estimate.ok
+    assert child.in_child and child.failed is None
+
+
 def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windows):
     early, whole, _ = windows
     child.estimate_window(early[0])
