@@ -15,7 +15,10 @@ frame hits (truth ``frame_hit``):
   0.95, 0.997), per parameter;
 * 'ok' fraction (estimate usable by the pipeline), flag frequencies;
 * cost per estimate (median, p90, ms) -- the estimator's own elapsed time,
-  and as a ratio to the fit window's real time.
+  and as a ratio to the fit window's real time;
+* location error against the true location (string hits, 10 mm bins of the
+  true location: n, mean and range of the error), and the widest interval of
+  the face inside which no estimate fell: where the error jumps.
 
 Targets (string hits on the face): location <= 15 mm RMS, speed <= 5 % RMS.
 Nothing here is fed back into the estimator: this is a report, not a fit.
@@ -138,6 +141,26 @@ def table(title, rows, window_s):
               f'the {1e3 * window_s:.0f} ms fit window')
 
 
+def location_profile(rows, bin_m=0.01):
+    """Location error by true location (string hits) and the widest empty interval of the estimates."""
+    sub = sorted((r for r in rows if not r['frame'] and math.isfinite(r['dx'])), key=lambda r: r['x'])
+    if len(sub) < 2:
+        return
+    print(f'  location error by true location ({1e3 * bin_m:.0f} mm bins): true x (m), n, mean / min / max error (mm)')
+    x = np.array([r['x'] for r in sub])
+    dx = 1e3 * np.array([r['dx'] for r in sub])
+    for lo in np.arange(math.floor(x[0] / bin_m) * bin_m, x[-1] + 1e-12, bin_m):
+        inside = (x >= lo) & (x < lo + bin_m)
+        if inside.any():
+            d = dx[inside]
+            print(f'    {lo:.3f}-{lo + bin_m:.3f}  {int(inside.sum()):>3}  {d.mean():+6.1f} / {d.min():+6.1f} / {d.max():+6.1f}')
+    est = np.sort(x + dx * 1e-3)
+    gaps = np.diff(est)
+    k = int(np.argmax(gaps))
+    print(f'  widest interval without an estimate: {est[k]:.3f}-{est[k + 1]:.3f} m ({1e3 * gaps[k]:.0f} mm; '
+          f'median spacing of the estimates {1e3 * float(np.median(gaps)):.1f} mm)')
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seeds', type=int, nargs='+', default=[7, 8, 9])
@@ -164,6 +187,7 @@ def main():
         missed = sum(o['missed'] for o in sess)
         table(f'{preset} (seeds {[o["seed"] for o in sess]}; {len(rows)} matched impacts, {missed} strokes '
               f'not detected, {extra} detections without truth)', rows, sess[0]['window_s'])
+        location_profile(rows)
 
 
 if __name__ == '__main__':
