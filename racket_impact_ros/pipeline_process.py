@@ -25,7 +25,7 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from typing import Optional
+from typing import Callable, Optional
 
 from racket_impact_ros.blas_threads import default_single_thread
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
@@ -74,11 +74,14 @@ class PipelineProcess:
     fallback: the caller's own pipeline, built with the same presets, detector
     configuration and support; used when the child is unavailable.
     start_timeout_s (s): longest wait for the child to build its pipeline.
+    on_failure(reason): told once when the child is given up (at start or later).
     """
 
-    def __init__(self, fallback: ImpactPipeline, early_windows: bool, start_timeout_s: float = 120.0):
+    def __init__(self, fallback: ImpactPipeline, early_windows: bool, start_timeout_s: float = 120.0,
+                 on_failure: Callable[[str], None] = lambda reason: None):
         self.fallback = fallback
         self.failed: Optional[str] = None
+        self._on_failure = on_failure
         self._pool: Optional[ProcessPoolExecutor] = None
         try:
             self._pool = ProcessPoolExecutor(
@@ -121,3 +124,4 @@ class PipelineProcess:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
+        self._on_failure(self.failed)

@@ -66,10 +66,7 @@ class ImpactPredictor(Node):
         self.child = None
         if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
              'interpreter, another core); false: in a thread of this node.', read_only=True):
-            self.child = PipelineProcess(self.pipeline, early_windows=early)
-            if self.child.failed:
-                self.get_logger().warning(f'no child process for the pipeline ({self.child.failed}); '
-                                          'running it in a thread of this node')
+            self.child = PipelineProcess(self.pipeline, early_windows=early, on_failure=self._on_child_failure)
         stages = self.child or self.pipeline
         self.detector = self.pipeline.new_detector()
         depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
@@ -162,6 +159,9 @@ class ImpactPredictor(Node):
             self.worker.submit_early(early)
         if windows:
             self.worker.submit(windows)
+
+    def _on_child_failure(self, reason: str) -> None:
+        self.get_logger().warning(f'no child process for the pipeline ({reason}); running it in a thread of this node')
 
     def _on_process_error(self, exc: BaseException) -> None:
         self.get_logger().error(f'an impact could not be processed ({type(exc).__name__}: {exc}); dropped')

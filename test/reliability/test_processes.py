@@ -1,6 +1,7 @@
 """Processes: kill -9 and restart of impact_predictor in a running session,
 kill -9 of a whole session (the recording's closed segments stay complete),
-and SIGINT / SIGTERM shutting each node down within a bound.
+kill -9 of impact_predictor's pipeline child process, and SIGINT / SIGTERM
+shutting each node down within a bound.
 
 The shutdown bound (STOP_BOUND_S) is a behaviour bound, not a performance
 figure: the nodes stop between callbacks, so the time is one callback plus
@@ -21,7 +22,9 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import String
 
+import faults as F
 from node_helpers import REPO, Collector, NodeProcess
+from rig import PredictorRig, one_each
 from racket_impact_ros.bag import encodings, open_bag, read_segments
 from racket_impact_ros.derived import SUMMARY_TOPIC
 from racket_impact_ros.streams import DIAGNOSTICS_TOPIC, EVENTS_TOPIC, SENSOR_TOPICS, TRUTH_TOPIC
@@ -255,3 +258,39 @@ def test_kill_9_of_the_runner_stops_its_nodes(tmp_path):
     print(f'\nrunner killed: its nodes stopped within {stopped_s:.2f} s')
     segments = sorted(rec_dir.glob('segment_*'))
     assert segments and all((seg / 'metadata.yaml').exists() for seg in segments)   # closed cleanly
+
+
+def _pipeline_child_of(pid: int) -> int:
+    """The pid of a process's multiprocessing worker (its child running spawn_main)."""
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+            cmdline = (entry / 'cmdline').read_bytes().replace(b'\0', b' ')
+        except OSError:
+            continue
+        if int(stat.rsplit(')', 1)[1].split()[1]) == pid and b'spawn_main' in cmdline:
+            return int(entry.name)
+    raise AssertionError(f'no pipeline child process under {pid}')
+
+
+def test_kill_9_of_the_pipeline_child_loses_no_stroke():
+    """kill -9 of impact_predictor's pipeline child before a session: the node carries on in its
+    own process, reports every stroke once, and says so in its log and /diagnostics."""
+    rig = PredictorRig()
+    try:
+        assert rig.diagnostics()['impact_predictor: processing']['values']['pipeline_in_child_process'] == 'True'
+        os.kill(_pipeline_child_of(rig.node.proc.pid), signal.SIGKILL)
+        blocks, truth = F.segment(0)
+        rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
+        events = rig.wait_events(len(truth), timeout=90.0)
+        values = rig.fresh_diagnostics()['impact_predictor: processing']['values']
+        assert rig.alive()
+    finally:
+        code, err = rig.close()
+    one_each(events, truth)
+    assert all(e['prediction'] is not None for e in events)
+    assert values['pipeline_in_child_process'] == 'False' and 'BrokenProcessPool' in values['child_process_failure']
+    assert values['processing_errors'] == '0'
+    assert code == 0 and 'no child process for the pipeline' in err, err
