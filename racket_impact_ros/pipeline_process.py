@@ -2,8 +2,8 @@
 
 The impact node's executor thread decodes and detects 3 x 20 kHz streams;
 a fit run in a thread of the same process shares its interpreter lock, and
-in-node measurements showed the inverse estimate taking 2-10x its own CPU
-time in wall time there. :class:`PipelineProcess` runs the two pipeline
+in-node measurements showed the estimate stage taking 36-226 ms of wall
+time there (25-112 ms of its thread's CPU) against 19 ms CPU alone. :class:`PipelineProcess` runs the two pipeline
 stages (:meth:`ImpactPipeline.estimate_window` and
 :meth:`ImpactPipeline.process`) in one child process instead (started with
 'spawn': the node's DDS threads are not forked), which has its own
