@@ -292,5 +292,23 @@ def test_kill_9_of_the_pipeline_child_loses_no_stroke():
     one_each(events, truth)
     assert all(e['prediction'] is not None for e in events)
     assert values['pipeline_in_child_process'] == 'False' and 'BrokenProcessPool' in values['child_process_failure']
-    assert values['processing_errors'] == '0'
+    assert values['processing_errors'] == '0' and values['early_estimates_used'] == str(len(truth))
     assert code == 0 and 'no child process for the pipeline' in err, err
+
+
+def test_a_paced_session_is_estimated_on_early_windows_in_the_child():
+    """The node's default route, end to end: each impact's estimate is made on its early window,
+    in the pipeline's child process, and the records are complete."""
+    rig = PredictorRig()
+    try:
+        blocks, truth = F.segment(0)
+        rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
+        events = rig.wait_events(len(truth), timeout=90.0)
+        values = rig.fresh_diagnostics()['impact_predictor: processing']['values']
+    finally:
+        code, err = rig.close()
+    one_each(events, truth)
+    assert all(e['prediction'] is not None and e['estimate']['location_m'] is not None for e in events)
+    assert values['pipeline_in_child_process'] == 'True' and values['child_process_failure'] == ''
+    assert values['early_estimates_used'] == str(len(truth)) and values['early_estimate_errors'] == '0'
+    assert code == 0, err
