@@ -83,6 +83,8 @@ _CLI = Path(PY).parent / 'racket-impact'
 CLI = [str(_CLI)] if _CLI.exists() else [PY, '-m', 'racket_impact_ros.cli']
 TICK = os.sysconf('SC_CLK_TCK')
 RESULTS: Dict[str, object] = {}
+#: --impact-param KEY=VALUE: extra impact_predictor parameters in the live sessions (what-if runs)
+IMPACT_PARAMS: Dict[str, str] = {}
 
 
 # --------------------------------------------------------------------------- helpers
@@ -501,7 +503,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     out.mkdir(parents=True)
     encs = {f'{s}_encoding': encoding for s in SENSORS}
     report = {'output_dir': str(out / 'session'), 'plots': False, **encs}
-    impact = dict(encs)
+    impact = dict(encs, **IMPACT_PARAMS)
     stream = dict(source='sim', seed=1, rate_factor=1.0, sample_rate_hz=rate_hz, session_preset='default_lab',
                   sensor_set='lab', strokes=0, duration_s=float(duration_s),
                   wait_for_subscribers=2 if monitor_sensors else 1, wait_timeout_s=120.0, **encs)
@@ -911,7 +913,12 @@ def main() -> int:
     ap.add_argument('--sections', default='offline,live,imu,predict,scaling')
     ap.add_argument('--cache', default=os.environ.get('RACKET_IMPACT_BENCH_CACHE', '/tmp/racket_impact_bench'))
     ap.add_argument('--json', default=None, help='also write every measurement here')
+    ap.add_argument('--impact-param', action='append', default=[], metavar='KEY=VALUE',
+                    help='extra impact_predictor parameter for the live sessions (what-if), e.g. reorder_s=0.0')
     args = ap.parse_args()
+    for item in args.impact_param:
+        key, _, value = item.partition('=')
+        IMPACT_PARAMS[key] = value
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix='racket_impact_bench_'))
