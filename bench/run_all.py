@@ -914,7 +914,7 @@ def main() -> int:
     ap.add_argument('--cache', default=os.environ.get('RACKET_IMPACT_BENCH_CACHE', '/tmp/racket_impact_bench'))
     ap.add_argument('--json', default=None, help='also write every measurement here')
     ap.add_argument('--impact-param', action='append', default=[], metavar='KEY=VALUE',
-                    help='extra impact_predictor parameter for the live sessions (what-if), e.g. reorder_s=0.0')
+                    help='extra impact_predictor parameter for the live sessions (what-if), e.g. child_process=false')
     args = ap.parse_args()
     for item in args.impact_param:
         key, _, value = item.partition('=')
