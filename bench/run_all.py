@@ -364,27 +364,27 @@ def section_offline(cache: Path, work: Path, quick: bool) -> None:
 
 
 # --------------------------------------------------------------------------- live
-def _stat_fields(pid: int) -> Optional[List[str]]:
-    try:
-        text = Path(f'/proc/{pid}/stat').read_text()
-    except OSError:
-        return None
-    return text[text.rindex(')') + 2:].split()
+def _proc_stats() -> Dict[int, List[str]]:
+    """The /proc/PID/stat fields after the command name, of every process (one pass over /proc)."""
+    out = {}
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                text = (entry / 'stat').read_text()
+            except OSError:
+                continue
+            out[int(entry.name)] = text[text.rindex(')') + 2:].split()
+    return out
 
 
-def _proc_cpu_s(pid: int) -> Optional[float]:
-    """CPU (s) of a process and of its descendants (live ones and waited-for ones):
-    impact_predictor runs its pipeline in a child process."""
-    fields = _stat_fields(pid)
+def _proc_cpu_s(pid: int, stats: Dict[int, List[str]]) -> Optional[float]:
+    """CPU (s) of a process and of its descendants (live ones and waited-for ones) in one
+    ``_proc_stats`` snapshot: impact_predictor runs its pipeline in a child process."""
+    fields = stats.get(pid)
     if fields is None:
         return None
     total = sum(int(f) for f in fields[11:15]) / TICK   # utime, stime, cutime, cstime
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit():
-            child = _stat_fields(int(entry.name))
-            if child is not None and int(child[1]) == pid:
-                total += _proc_cpu_s(int(entry.name)) or 0.0
-    return total
+    return total + sum(_proc_cpu_s(child, stats) or 0.0 for child, f in stats.items() if int(f[1]) == pid)
 
 
 class Monitor:
@@ -456,8 +456,9 @@ class Monitor:
 
     def sample_cpu(self) -> None:
         now = time.monotonic()
+        stats = _proc_stats()
         for name, pid in self.node_pids.items():
-            v = _proc_cpu_s(pid)
+            v = _proc_cpu_s(pid, stats)
             if v is not None:
                 self.cpu[name].append((now, v))
         self.last_cpu_sample = now

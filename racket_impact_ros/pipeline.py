@@ -172,8 +172,11 @@ class ImpactPipeline:
         """The estimate stage: inverse estimate and prediction at it, from the samples up to
         ``estimator.input_post_s`` after the onset of ``window`` (an ImpactWindow or the
         detector's EarlyWindow: anything with per-sensor ``windows``)."""
+        return self._estimate_stage(self._estimate_inputs(*self._measured(window)))
+
+    def _estimate_stage(self, inputs: Dict[str, tuple]) -> WindowEstimate:
+        """The estimate stage on the samples ``_estimate_inputs`` selected."""
         started = time.perf_counter()
-        inputs = self._estimate_inputs(*self._measured(window))
         estimate = self.estimator.estimate({s: i[0] for s, i in inputs.items()}, {s: i[1] for s, i in inputs.items()},
                                            {s: i[2] for s, i in inputs.items()})
         prediction, sigma = self._predict_with_sigma(estimate) if estimate.ok else (None, None)
@@ -200,8 +203,9 @@ class ImpactPipeline:
         low_rate = any(rate < MIN_FIDELITY_RATE_HZ for rate in rates.values())
         if low_rate and 'low_sample_rate' not in flags:
             flags.append('low_sample_rate')
-        if early is None or not early.read_the_same(self._estimate_inputs(measured, times, rates)):
-            early = self.estimate_window(window)
+        inputs = self._estimate_inputs(measured, times, rates)
+        if early is None or not early.read_the_same(inputs):
+            early = self._estimate_stage(inputs)
         else:
             started -= early.elapsed_s   # processing_time_s: both stages
         estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))

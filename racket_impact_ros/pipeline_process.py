@@ -3,8 +3,8 @@
 The impact node's executor thread decodes and detects 3 x 20 kHz streams;
 a fit run in a thread of the same process shares its interpreter lock, and
 in-node measurements showed the estimate stage taking 36-226 ms of wall
-time there (25-112 ms of its thread's CPU) against 19 ms CPU alone. :class:`PipelineProcess` runs the two pipeline
-stages (:meth:`ImpactPipeline.estimate_window` and
+time there (25-112 ms of its thread's CPU) against 19 ms CPU alone.
+:class:`PipelineProcess` runs the two pipeline stages (:meth:`ImpactPipeline.estimate_window` and
 :meth:`ImpactPipeline.process`) in one child process instead (started with
 'spawn': the node's DDS threads are not forked), which has its own
 interpreter and can run on another core. Windows and results cross as
@@ -44,7 +44,7 @@ def _exit_with_parent(parent_pid: int) -> None:
     os._exit(0)
 
 
-def _start(presets: PresetNames, detector_config: DetectorConfig, support: str, early_windows: bool) -> None:
+def _start(presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
     """Child initializer: one BLAS thread, then the pipeline (the surrogate comes from the disk cache).
 
     Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
@@ -53,7 +53,7 @@ def _start(presets: PresetNames, detector_config: DetectorConfig, support: str, 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name='exit_with_parent', daemon=True).start()
     default_single_thread()
-    _CHILD_PIPELINE = ImpactPipeline(presets, detector_config, support=support, early_windows=early_windows)
+    _CHILD_PIPELINE = ImpactPipeline(presets, detector_config, support=support)
 
 
 def _estimate_window(window) -> WindowEstimate:
@@ -71,13 +71,14 @@ def _ready() -> bool:
 class PipelineProcess:
     """``estimate_window`` and ``process`` of an ImpactPipeline, run in a child process.
 
-    fallback: the caller's own pipeline, built with the same presets, detector
-    configuration and support; used when the child is unavailable.
+    fallback: the caller's own pipeline; the child builds one with its presets, detector
+    configuration (early windows included) and support, and the caller's is used when the
+    child is unavailable.
     start_timeout_s (s): longest wait for the child to build its pipeline.
     on_failure(reason): told once when the child is given up (at start or later).
     """
 
-    def __init__(self, fallback: ImpactPipeline, early_windows: bool, start_timeout_s: float = 120.0,
+    def __init__(self, fallback: ImpactPipeline, start_timeout_s: float = 120.0,
                  on_failure: Callable[[str], None] = lambda reason: None):
         self.fallback = fallback
         self.failed: Optional[str] = None
@@ -86,7 +87,7 @@ class PipelineProcess:
         try:
             self._pool = ProcessPoolExecutor(
                 max_workers=1, mp_context=multiprocessing.get_context('spawn'), initializer=_start,
-                initargs=(fallback.presets, fallback.detector_config, fallback.support, early_windows))
+                initargs=(fallback.presets, fallback.detector_config, fallback.support))
             if not self._pool.submit(_ready).result(timeout=start_timeout_s):
                 raise RuntimeError('the child built no pipeline')
         except Exception as exc:  # noqa: BLE001 - no child: run in this process

@@ -34,7 +34,7 @@ def windows(pipeline):
 
 @pytest.fixture()
 def child(pipeline):
-    stages = PipelineProcess(pipeline, early_windows=True)
+    stages = PipelineProcess(pipeline)
     yield stages
     stages.close()
 
@@ -85,7 +85,7 @@ def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windo
 
 
 def test_a_child_that_does_not_start_in_time_leaves_the_work_here(pipeline, windows):
-    stages = PipelineProcess(pipeline, early_windows=True, start_timeout_s=1e-4)
+    stages = PipelineProcess(pipeline, start_timeout_s=1e-4)
     try:
         assert not stages.in_child and 'TimeoutError' in stages.failed
         _, whole, _ = windows
@@ -105,7 +105,7 @@ def test_the_child_ends_when_its_parent_is_killed(tmp_path):
         'from racket_impact_ros.pipeline import ImpactPipeline\n'
         'from racket_impact_ros.pipeline_process import PipelineProcess\n'
         'if __name__ == "__main__":\n'
-        '    stages = PipelineProcess(ImpactPipeline(), early_windows=False)\n'
+        '    stages = PipelineProcess(ImpactPipeline())\n'
         '    assert stages.in_child, stages.failed\n'
         '    print(*stages._pool._processes, flush=True)\n'
         '    time.sleep(600)\n')
