@@ -635,17 +635,29 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
             arr = np.array([(b[0], b[1]) for b in mon.blocks[s]], dtype=float)
             order = np.argsort(arr[:, 0])
             per[s] = arr[order]
-        lat = []
-        for arrived, onset, _pt, _fl in mon.events:
-            close = onset + post_ns
+        lat, rows = [], []
+
+        def completed(t_ns):
+            """Monitor arrival of the latest of the blocks that bring every sensor's data to t_ns."""
             w = []
             for s in SENSORS:
                 ends, arr = per[s][:, 0], per[s][:, 1]
-                i = int(np.searchsorted(ends, close, side='left'))
+                i = int(np.searchsorted(ends, t_ns, side='left'))
                 if i < len(ends):
                     w.append(arr[i])
-            if len(w) == len(SENSORS):
-                lat.append(arrived - max(w))
+            return max(w) if len(w) == len(SENSORS) else None
+
+        for arrived, onset, _pt, _fl in mon.events:
+            closed = completed(onset + post_ns)
+            if closed is not None:
+                lat.append(arrived - closed)
+                # per event (ms after the window's data were complete): when the data reached the
+                # early window's end (25 ms after the onset), when the event arrived; processing time
+                early = completed(onset + 25_000_000)
+                rows.append({'onset_ns': int(onset), 'early_data_ms': None if early is None else
+                             round(1e3 * (early - closed), 2), 'event_ms': round(1e3 * (arrived - closed), 2),
+                             'processing_ms': round(1e3 * float(_pt), 2)})
+        res['latency_events'] = rows
         lat = np.array(lat)
         res['latency_ms'] = {'n': len(lat), 'median': 1e3 * float(np.median(lat)), 'p90': 1e3 * pct(lat, 90),
                              'p99': 1e3 * pct(lat, 99), 'max': 1e3 * float(lat.max())} if len(lat) else None

@@ -34,7 +34,7 @@ impact_predictor:
     elbow_encoding: block
     qos_depth: 0            # 0: 1000 for block, 20000 for imu topics
     qos_reliable: true
-    early_estimate: true    # start the inverse estimate once the data reach 30 ms after the onset
+    early_estimate: true    # start the inverse estimate once the data reach about 24 ms after the onset
     child_process: true     # run the estimate and the record in a child process (own interpreter)
 shock_report:
   ros__parameters:

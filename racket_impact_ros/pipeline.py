@@ -7,9 +7,9 @@ schema ``racket_impact/event`` v1) + aligned predicted/measured waveforms.
 
 Two stages, so that a live consumer can start the costly part early: the
 inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window`)
-read only the samples up to the estimator's ``input_post_s`` after the onset,
-and can run on the detector's early window while the rest of the window is
-still being recorded; :meth:`ImpactPipeline.process` then finishes the record
+read only the samples up to the estimator's ``input_post_s_at(rate)`` after the
+onset (23.6 ms at 20 kHz), and can run on the detector's early window while the
+rest of the window is still being recorded; :meth:`ImpactPipeline.process` then finishes the record
 from the whole window, reusing that stage only when its input samples are
 exactly the whole window's (otherwise it estimates again), so both routes
 give the same record.
@@ -28,7 +28,7 @@ import numpy as np
 
 from racket_impact_ros import config
 from racket_impact_ros.model.predictor import Predictor
-from racket_impact_ros.signal.detect import DetectorConfig, ImpactDetector, ImpactWindow, stream_blocks
+from racket_impact_ros.signal.detect import DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, stream_blocks
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
@@ -37,7 +37,7 @@ EVENT_VERSION = 1
 #: Sample rate below which the contact (~4-5 ms) is not resolved for prediction.
 MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
-#: Early windows reach this far (s) past the estimator's input_post_s (float-rounding room).
+#: Early windows reach this far (s) past the estimator's input horizon (float-rounding room).
 EARLY_WINDOW_MARGIN_S = 0.001
 #: Prediction scalars whose uncertainty is propagated from the estimate.
 SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
@@ -147,8 +147,9 @@ class ImpactPipeline:
     def __init__(self, presets: PresetNames = PresetNames(), detector_config: Optional[DetectorConfig] = None,
                  support: str = 'free', early_windows: bool = False):
         """early_windows: have the detector hand out early windows reaching just past the
-        estimator's ``input_post_s`` (for :meth:`estimate_window` while the window fills; live
-        use), when that is shorter than the detector's post-trigger window."""
+        estimator's input horizon for sensors at or above ``estimator.full_band_rate_hz``
+        (for :meth:`estimate_window` while the window fills; live use), when that is shorter
+        than the detector's post-trigger window."""
         self.presets = presets
         self.objects = presets.resolve()
         self.predictor = Predictor(**self.objects)
@@ -160,7 +161,7 @@ class ImpactPipeline:
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,
                                min(racket.length_m - 0.005,
                                    racket.face_centre_from_grip_end_m + racket.face_half_length_m + 0.01)))
-        early_post_s = self.estimator.input_post_s + EARLY_WINDOW_MARGIN_S
+        early_post_s = self.estimator.input_post_s_at(self.estimator.full_band_rate_hz) + EARLY_WINDOW_MARGIN_S
         if early_windows and early_post_s < self.detector_config.post_trigger_s:
             self.detector_config = dataclasses.replace(self.detector_config, early_post_s=early_post_s)
 
@@ -168,11 +169,17 @@ class ImpactPipeline:
         """A fresh streaming detector with this pipeline's settings."""
         return ImpactDetector(self.detector_config)
 
-    def estimate_window(self, window) -> WindowEstimate:
+    def estimate_window(self, window) -> Optional[WindowEstimate]:
         """The estimate stage: inverse estimate and prediction at it, from the samples up to
-        ``estimator.input_post_s`` after the onset of ``window`` (an ImpactWindow or the
-        detector's EarlyWindow: anything with per-sensor ``windows``)."""
-        return self._estimate_stage(self._estimate_inputs(*self._measured(window)))
+        ``estimator.input_post_s_at(rate)`` after the onset of ``window`` (an ImpactWindow or
+        the detector's EarlyWindow). None for an early window that ends before a (slow)
+        sensor's horizon: its estimate would not be the whole window's."""
+        measured, times, rates = self._measured(window)
+        if isinstance(window, EarlyWindow):
+            reach = self.detector_config.early_post_s
+            if any(self.estimator.input_post_s_at(rate) > reach for rate in rates.values()):
+                return None
+        return self._estimate_stage(self._estimate_inputs(measured, times, rates))
 
     def _estimate_stage(self, inputs: Dict[str, tuple]) -> WindowEstimate:
         """The estimate stage on the samples ``_estimate_inputs`` selected."""
@@ -186,7 +193,7 @@ class ImpactPipeline:
         """Per sensor (times s, shock-axis m/s^2, rate Hz) of the samples the estimator reads."""
         out = {}
         for sensor in measured:
-            keep = self.estimator.input_mask(times[sensor])
+            keep = self.estimator.input_mask(times[sensor], rates[sensor])
             out[sensor] = (times[sensor][keep], measured[sensor][keep], rates[sensor])
         return out
 
@@ -195,7 +202,7 @@ class ImpactPipeline:
         """Turn one detected window into an event record and waveforms.
 
         early: the estimate stage already run on this impact's early window; used only when
-        it read exactly the samples this window holds up to ``estimator.input_post_s``.
+        it read exactly the samples this window holds up to the estimator's input horizon.
         """
         started = time.perf_counter()
         flags = list(window.flags)
@@ -290,18 +297,23 @@ class ImpactPipeline:
             }
         return out
 
-    def _predict_at(self, location_m: float, relative_speed_mps: float) -> dict:
-        """Prediction for a stroke: the racket speed at the point from the swing model, the ball the rest."""
+    def _prediction_at(self, location_m: float, relative_speed_mps: float):
+        """Predictor output for a stroke: the racket speed at the point from the swing model,
+        the ball the rest of the relative speed (m/s)."""
         racket_speed = float(self.predictor.swing_speed_mps(np.asarray(location_m)))
         ball_speed = max(relative_speed_mps - racket_speed, 0.0)
         if ball_speed == 0.0:
             racket_speed = relative_speed_mps
-        prediction = self.predictor.predict(ball_speed_in_mps=ball_speed, racket_speed_mps=racket_speed,
-                                            location_m=location_m, support=self.support, waveforms=False)
+        return self.predictor.predict(ball_speed_in_mps=ball_speed, racket_speed_mps=racket_speed,
+                                      location_m=location_m, support=self.support, waveforms=False)
+
+    def _predict_at(self, location_m: float, relative_speed_mps: float) -> dict:
+        """The record's prediction at (location m, relative speed m/s), see ``_prediction_at``."""
+        prediction = self._prediction_at(location_m, relative_speed_mps)
         record = prediction.to_dict()
         record.pop('inputs', None)
-        record['ball_speed_in_mps'] = ball_speed
-        record['racket_speed_mps'] = racket_speed
+        record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
+        record['racket_speed_mps'] = prediction.racket_speed_mps
         record['racket_speed_source'] = 'swing_model'
         return record
 
@@ -318,15 +330,15 @@ class ImpactPipeline:
         racket = self.objects['racket']
         lo, hi = 0.0 + steps[0], racket.length_m - steps[0]
         xc = min(max(x, lo), hi)
-        plus_x, minus_x = self._predict_at(xc + steps[0], v), self._predict_at(xc - steps[0], v)
-        plus_v, minus_v = self._predict_at(xc, v + steps[1]), self._predict_at(xc, max(v - steps[1], 0.1))
+        plus_x, minus_x = self._prediction_at(xc + steps[0], v), self._prediction_at(xc - steps[0], v)
+        plus_v, minus_v = self._prediction_at(xc, v + steps[1]), self._prediction_at(xc, max(v - steps[1], 0.1))
         sigma = {}
         for key in SIGMA_KEYS:
             try:
-                jac = np.array([(plus_x[key] - minus_x[key]) / (2 * steps[0]),
-                                (plus_v[key] - minus_v[key]) / (plus_v['relative_speed_mps']
-                                                                 - minus_v['relative_speed_mps'])])
-            except (TypeError, KeyError):
+                jac = np.array([(plus_x.value(key) - minus_x.value(key)) / (2 * steps[0]),
+                                (plus_v.value(key) - minus_v.value(key)) / (plus_v.relative_speed_mps
+                                                                           - minus_v.relative_speed_mps)])
+            except (TypeError, AttributeError):
                 continue
             sigma[key] = float(np.sqrt(max(jac @ cov @ jac, 0.0)))
         return centre, sigma

@@ -8,6 +8,9 @@ key it goes out on ('grip', 'wrist', 'elbow' or 'truth') and its CDR bytes.
 from __future__ import annotations
 
 import json
+import os
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Dict, Iterator, List, Mapping, Optional
 
@@ -133,8 +136,32 @@ def truth_message(record: dict) -> OutMessage:
     return OutMessage(int(record['impact_time_ns']), 'truth', encodings.encode_string(json.dumps(record)))
 
 
+#: Nice increment of the simulator's look-ahead thread: it has a chunk's time (0.5 s) of slack,
+#: while the impact pipeline on the same cores has milliseconds.
+SIM_AHEAD_NICE = 10
+
+
+def _lower_this_threads_priority() -> None:
+    """Linux: raise the calling thread's nice value to SIM_AHEAD_NICE (threads have their own;
+    never lowered again, so repeated calls do nothing). Elsewhere, or refused: no change."""
+    try:
+        tid = threading.get_native_id()
+        if os.getpriority(os.PRIO_PROCESS, tid) < SIM_AHEAD_NICE:
+            os.setpriority(os.PRIO_PROCESS, tid, SIM_AHEAD_NICE)
+    except (AttributeError, OSError):
+        pass
+
+
 class SimMessageSource(MessageSource):
-    """Streams a simulated session chunk by chunk (never the whole session in memory)."""
+    """Streams a simulated session chunk by chunk (never the whole session in memory).
+
+    The next chunk is simulated and encoded in a background thread while the current one is
+    being published, at a lower priority (``SIM_AHEAD_NICE``): a chunk holding a stroke
+    costs ~150 ms of simulation, which computed on demand stalled the stream and then sent
+    its first blocks in one burst (an impact's data arriving all at once, unlike a
+    sensor's), and which competes for the cores with the impact pipeline the session
+    feeds. Chunks come out in order and are the same as without the thread.
+    """
 
     def __init__(self, settings: SimSettings, chunk_s: float = 0.5):
         from racket_impact_ros.sim.session import SessionPlan, iter_session_chunks
@@ -153,16 +180,27 @@ class SimMessageSource(MessageSource):
                                            chunk_s=chunk_s)
         self._queue: List[OutMessage] = []
         self._cursor = 0
+        self._ahead = ThreadPoolExecutor(max_workers=1, thread_name_prefix='sim_ahead')
+        self._next_chunk: Future = self._ahead.submit(self._simulate_next)
 
-    def _refill(self) -> bool:
+    def _simulate_next(self) -> Optional[List[OutMessage]]:
+        """The next chunk's messages in publishing order (None at the end of the session)."""
+        _lower_this_threads_priority()
         chunk = next(self._chunks, None)
         if chunk is None:
-            return False
+            return None
         messages = [truth_message(record) for record in chunk.truth]
         for sensor, stream in chunk.streams.items():
             messages.extend(encode_stream_chunk(sensor, stream.frame_id, stream.times_ns, stream.accel,
                                                 self.encodings[sensor], self.samples_per_block))
         messages.sort(key=lambda m: (m.time_ns, m.key))
+        return messages
+
+    def _refill(self) -> bool:
+        messages = self._next_chunk.result()
+        if messages is None:
+            return False
+        self._next_chunk = self._ahead.submit(self._simulate_next)
         self._queue, self._cursor = messages, 0
         return True
 
@@ -173,6 +211,10 @@ class SimMessageSource(MessageSource):
         message = self._queue[self._cursor]
         self._cursor += 1
         return message
+
+    def close(self) -> None:
+        """Stop simulating ahead (a chunk already being simulated is finished and dropped)."""
+        self._ahead.shutdown(wait=False, cancel_futures=True)
 
     def describe(self) -> str:
         plan = self.plan

@@ -162,10 +162,13 @@ class WindowWorker:
 
     def _run_prepare(self, window: EarlyWindow) -> None:
         try:
-            self._prepared[window.onset_ns] = self._prepare(window)
+            prepared = self._prepare(window)
         except Exception:  # noqa: BLE001 - the whole window is processed without it
             self.prepare_errors += 1
             return
+        if prepared is None:   # nothing to prepare from this early window (e.g. a slow sensor)
+            return
+        self._prepared[window.onset_ns] = prepared
         while len(self._prepared) > PREPARED_LIMIT:
             self._prepared.popitem(last=False)
 

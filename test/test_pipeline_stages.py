@@ -38,7 +38,8 @@ def _z(window, sensor):
 
 def test_the_early_window_comes_first_and_is_the_start_of_the_whole_window(live, pipeline, session):
     early_post = pipeline.detector_config.early_post_s
-    assert pipeline.estimator.input_post_s < early_post < pipeline.detector_config.post_trigger_s
+    est = pipeline.estimator
+    assert est.input_post_s_at(est.full_band_rate_hz) < early_post < pipeline.detector_config.post_trigger_s
     wholes = [w for kind, w in live if kind == 'whole']
     assert len(wholes) == len(session.truth)
     for position, (kind, whole) in enumerate(live):
@@ -71,13 +72,15 @@ def test_early_post_must_end_before_the_window(pipeline):
         DetectorConfig(post_trigger_s=0.03, early_post_s=0.03)
 
 
-def test_the_estimate_reads_nothing_after_input_post_s(live, pipeline):
+def test_the_estimate_reads_nothing_after_its_input_horizon(live, pipeline):
     whole = next(w for kind, w in live if kind == 'whole')
     measured, times, rates = pipeline._measured(whole)
     est = pipeline.estimator
     base = est.estimate(times, measured, rates)
     assert base.ok
-    late = {s: np.where(times[s] > est.input_post_s, measured[s] + 3000.0, measured[s]) for s in measured}
+    horizon = {s: est.input_post_s_at(rates[s]) for s in measured}
+    assert all(h < 0.025 for h in horizon.values())    # 20 kHz: the fit window + 1.5 / 1 kHz + 2 ms
+    late = {s: np.where(times[s] > horizon[s], measured[s] + 3000.0, measured[s]) for s in measured}
     same = est.estimate(times, late, rates)
     assert (same.location_m, same.relative_speed_mps, same.onset_shift_s) == \
         (base.location_m, base.relative_speed_mps, base.onset_shift_s)
@@ -145,3 +148,16 @@ def test_prediction_sigma_matches_monte_carlo_over_the_estimate_covariance(pipel
         assert sigma[key] == pytest.approx(spread, rel=0.2), key
         checked += 1
     assert checked == 5
+
+
+def test_an_early_window_too_short_for_a_slow_sensor_is_not_estimated(live, pipeline):
+    """At 1 kHz the low-pass edge reaches further (1.5 / 450 Hz): the early window, sized for
+    full-band sensors, ends before that sensor's horizon, so no early estimate is made."""
+    import dataclasses
+    est = pipeline.estimator
+    assert est.input_post_s_at(1000.0) > pipeline.detector_config.early_post_s > est.input_post_s_at(20000.0)
+    early = next(w for kind, w in live if kind == 'early')
+    assert pipeline.estimate_window(early) is not None
+    slow = dataclasses.replace(early, windows={s: dataclasses.replace(w, sample_rate_hz=1000.0)
+                                               for s, w in early.windows.items()})
+    assert pipeline.estimate_window(slow) is None

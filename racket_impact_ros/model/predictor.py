@@ -49,6 +49,13 @@ class ShockState:
     phi_impact: np.ndarray
 
 
+#: Record keys (``Prediction.to_dict``) spelled differently from their field: capital N, J.
+RECORD_KEY_FIELDS = {'impulse_Ns': 'impulse_ns', 'impulse_numerical_Ns': 'impulse_numerical_ns',
+                     'mean_force_N': 'mean_force_n', 'peak_force_N': 'peak_force_n',
+                     'peak_force_numerical_N': 'peak_force_numerical_n',
+                     'ball_string_energy_J': 'ball_string_energy_j', 'vibration_energy_J': 'vibration_energy_j'}
+
+
 @dataclass
 class Prediction:
     """One impact's prediction. Every number SI; see ``to_dict`` for the keys.
@@ -113,20 +120,19 @@ class Prediction:
         for f in dataclasses.fields(self):
             if f.name not in skip:
                 out[f.name] = getattr(self, f.name)
-        # the task's spelling of two keys (capital N for newton)
-        out['impulse_Ns'] = out.pop('impulse_ns')
-        out['impulse_numerical_Ns'] = out.pop('impulse_numerical_ns')
-        out['mean_force_N'] = out.pop('mean_force_n')
-        out['peak_force_N'] = out.pop('peak_force_n')
-        out['peak_force_numerical_N'] = out.pop('peak_force_numerical_n')
-        out['ball_string_energy_J'] = out.pop('ball_string_energy_j')
-        out['vibration_energy_J'] = out.pop('vibration_energy_j')
+        # the task's spelling of some keys (capital N for newton, J for joule)
+        for key, name in RECORD_KEY_FIELDS.items():
+            out[key] = out.pop(name)
         out['location_from_grip_end_m'] = self.location_m
         out['support'] = self.support
         if include_waveforms and self.waveforms is not None:
             out['t_s'] = self.t_s.tolist()
             out['waveforms_mps2'] = {k: v.tolist() for k, v in self.waveforms.items()}
         return out
+
+    def value(self, key: str):
+        """One scalar by its ``to_dict`` key (e.g. 'peak_force_N'), without building the dict."""
+        return getattr(self, RECORD_KEY_FIELDS.get(key, key))
 
     def to_json(self, include_waveforms: bool = False) -> str:
         """``to_dict`` serialised as one JSON object."""

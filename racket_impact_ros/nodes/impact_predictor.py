@@ -60,8 +60,8 @@ class ImpactPredictor(Node):
             max_wait_s=d('max_wait_s', 0.25, 'Longest wait for a lagging sensor before flagging it (s).', lo=0.0,
                          hi=10.0, read_only=True),
         )
-        early = d('early_estimate', True, 'Start the inverse estimate once the data reach its own end '
-                  '(input_post_s after the onset), while the post-trigger window is still filling.', read_only=True)
+        early = d('early_estimate', True, 'Start the inverse estimate once the data reach its input horizon '
+                  '(about 24 ms after the onset), while the post-trigger window is still filling.', read_only=True)
         self.pipeline = ImpactPipeline(presets, detector, support=support, early_windows=early)
         self.child = None
         if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '

@@ -576,8 +576,10 @@ class ImpactDetector:
         self._pending_limit = 4096
         self._primary_triggers: Deque[int] = deque(maxlen=64)
         self._newest_pushed: Optional[int] = None
-        self._processed_at: Optional[int] = None
-        self._interval = int(round(cfg.process_interval_s * 1e9))
+        self._pushed: Dict[str, int] = {}            # newest stamp pushed per sensor
+        self._processed_at: Optional[Tuple[int, int]] = None   # (newest, lowest) pushed at the last processing
+        # 90 %: block stamps jitter, a 10 ms block may advance the input by a hair less than 10 ms
+        self._interval = int(round(0.9 * cfg.process_interval_s * 1e9))
         self.unknown_sensor_blocks = 0
         self.invalid_blocks = 0
         self.fallback_used = 0
@@ -608,21 +610,26 @@ class ImpactDetector:
             self.invalid_blocks += 1
             return
         newest = buf._newest_seen
-        if newest is not None and (self._newest_pushed is None or newest > self._newest_pushed):
-            self._newest_pushed = newest
+        if newest is not None:
+            self._pushed[block.sensor] = newest
+            if self._newest_pushed is None or newest > self._newest_pushed:
+                self._newest_pushed = newest
         if buf.pending > self._pending_limit:
             self._process(False)
 
     def poll(self, now_ns: Optional[int] = None) -> List[ImpactWindow]:
         """Impacts whose windows have closed on every present sensor (or timed out).
 
-        New samples are processed once the input has advanced by
-        ``process_interval_s`` since the last processing (bounds the per-message cost
-        of 1-sample Imu streams; adds at most that much latency).
+        New samples are processed once the input has advanced by about
+        ``process_interval_s`` since the last processing, on its newest sensor or on its
+        most lagging one (bounds the per-message cost of 1-sample Imu streams; the
+        lagging sensor's block is the one that completes a window, so it is processed
+        when it arrives, not a block later).
         """
         if self._newest_pushed is not None and (
-                self._processed_at is None or
-                self._newest_pushed - self._processed_at >= self._interval or now_ns is not None):
+                self._processed_at is None or now_ns is not None or
+                self._newest_pushed - self._processed_at[0] >= self._interval or
+                not 0 <= min(self._pushed.values()) - self._processed_at[1] < self._interval):
             self._process(False)
         if self._ready or self._cands:
             self._advance(now_ns)
@@ -695,7 +702,8 @@ class ImpactDetector:
         return min(lasts) if lasts else self._clock
 
     def _process(self, final: bool) -> None:
-        self._processed_at = self._newest_pushed
+        if self._newest_pushed is not None:
+            self._processed_at = (self._newest_pushed, min(self._pushed.values()))
         for s, buf in self.buffers.items():
             c = buf.commit(final)
             if len(c):

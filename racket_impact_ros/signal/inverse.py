@@ -124,9 +124,10 @@ Method (and why)
    frequency error accumulates 0.5 rad of phase in 20 ms, and the hand-held
    damping is uncertain to tens of %. (bench/bench_inverse.py's mismatched
    set: 13 mm / 10 % RMS with 30 ms, 11 mm / 6 % with 15 ms.)
-   Samples later than ``input_post_s`` = ``window_post_s`` +
-   ``input_margin_s`` (default 10 ms: room for the low-pass filter's edge,
-   enough down to 500 Hz sensors) are cut off before anything else, so an
+   Samples later than ``input_post_s_at(fs)`` = ``window_post_s`` + the
+   low-pass filter's edge (1.5 / f_c, f_c = min(``lowpass_hz``, 0.45 fs)) +
+   one sample period + ``input_margin_s`` (default 2 ms) are cut off before
+   anything else: 23.6 ms after the onset at 20 kHz, 30.7 ms at 500 Hz. An
    estimate reads nothing past that time and can start as soon as the data
    reach it (the live node does, while the detector's longer window is still
    filling).
@@ -225,6 +226,9 @@ SHOCK_AXIS = 2  # racket_impact_ros.streams.SHOCK_AXIS (kept local: no import cy
 #: properties; a skin-mounted wrist sensor's transmissibility is uncertain by
 #: a factor of order 1.6.
 DEFAULT_GAIN_PRIOR_SIGMA = {'grip': 0.05, 'wrist': 0.5, '*': 0.5}
+#: Slowest sensor rate (Hz) the suite supports (consumer IMUs): ``ImpactEstimator.input_post_s``
+#: is the input horizon at this rate.
+SLOWEST_RATE_HZ = 500.0
 #: Prior sigma of ln(scale) of the response above ``band_split_hz`` (the
 #: frame's resonances) per sensor. A sensor on the handle sits a few cm from
 #: the first mode's handle node, which a grip moves by centimetres: the
@@ -479,7 +483,7 @@ class ImpactEstimator:
                  rigid_forward: Any = 'auto', modal_scale_prior_sigma: Optional[Mapping[str, float]] = None,
                  xtol: float = 1e-5, ftol: float = 1e-6, contact_time_prior_sigma: float = 0.08,
                  consistency_check: bool = True, consistency_max_iter: int = 10, chi2_tol: float = 0.01,
-                 first_pass_max_iter: int = 8, input_margin_s: float = 0.010,
+                 first_pass_max_iter: int = 8, input_margin_s: float = 0.002,
                  cache_key: Any = None, cache: Optional[bool] = None, cache_dir: Optional[os.PathLike] = None):
         lo, hi = (float(b) for b in bounds_location_m)
         vlo, vhi = (float(b) for b in bounds_speed_mps)
@@ -499,7 +503,7 @@ class ImpactEstimator:
             ('max_time_scale_deviation', 0.0 <= max_time_scale_deviation <= 0.5, max_time_scale_deviation),
             ('time_scale_prior_sigma', time_scale_prior_sigma >= 0.0, time_scale_prior_sigma),
             ('saturation_run', int(saturation_run) >= 2, saturation_run),
-            ('input_margin_s', 0.002 <= input_margin_s <= 0.1, input_margin_s),
+            ('input_margin_s', 0.0 <= input_margin_s <= 0.1, input_margin_s),
         ]
         for name, good, value in checks:
             if not good:
@@ -990,7 +994,7 @@ class ImpactEstimator:
             a = a[:, SHOCK_AXIS]
         a = a.reshape(-1)
         if t.size == a.size:
-            keep = self.input_mask(t)
+            keep = self.input_mask(t, fs_given)
             t, a = t[keep], a[keep]
         if t.size != a.size or t.size < 16:
             flags.append(f'unusable_sensor:{name}')
@@ -1184,18 +1188,41 @@ class ImpactEstimator:
             out_flags.append(f'error:{type(exc).__name__}')
             return _nan_estimate(self.method, out_flags, self.sensors, time.perf_counter() - start)
 
+    def input_post_s_at(self, fs_hz: float) -> float:
+        """Latest sample time (s after the onset) an estimate reads from a sensor sampled at
+        ``fs_hz``: ``window_post_s`` + the low-pass edge 1.5 / f_c (f_c = min(``lowpass_hz``,
+        0.45 fs), the part of the zero-phase filter's output that its end disturbs and
+        ``_prepare`` leaves out) + one sample period + ``input_margin_s``. Later samples are
+        cut off first, so the estimate of a window does not depend on how far past this the
+        window reaches: a caller may estimate as soon as the data reach this time."""
+        fs = float(fs_hz) if fs_hz is not None and math.isfinite(float(fs_hz)) and float(fs_hz) > 0 \
+            else SLOWEST_RATE_HZ
+        fc = min(self.lowpass_hz, 0.45 * fs)
+        return self.window_post_s + 1.5 / fc + 1.0 / fs + self.input_margin_s
+
+    @property
+    def full_band_rate_hz(self) -> float:
+        """Slowest sensor rate (Hz) filtered at the full ``lowpass_hz`` (lowpass_hz / 0.45);
+        slower sensors get a lower cut-off and a later input horizon."""
+        return self.lowpass_hz / 0.45
+
     @property
     def input_post_s(self) -> float:
-        """Latest sample time (s after the onset) an estimate reads: ``window_post_s`` +
-        ``input_margin_s`` (room for the low-pass filter's edge). Later samples are cut off
-        first, so the estimate of a window does not depend on how far past this the window
-        reaches: a caller may estimate as soon as the data reach this time."""
-        return self.window_post_s + self.input_margin_s
+        """``input_post_s_at`` the slowest sensor rate the suite supports (``SLOWEST_RATE_HZ``):
+        the horizon that serves any rate from there up (s after the onset)."""
+        return self.input_post_s_at(SLOWEST_RATE_HZ)
 
-    def input_mask(self, times_s: np.ndarray) -> np.ndarray:
-        """Samples an estimate reads (bool, per sample time in s after the onset): all
-        but those later than ``input_post_s`` (non-finite times are kept: they are flagged)."""
-        return ~(np.asarray(times_s, dtype=float) > self.input_post_s)
+    def input_mask(self, times_s: np.ndarray, fs_hz: Optional[float] = None) -> np.ndarray:
+        """Samples an estimate reads (bool, per sample time in s after the onset): all but
+        those later than ``input_post_s_at(fs_hz)``; ``fs_hz`` None or invalid: the median
+        spacing of the finite times decides (non-finite times are kept: they are flagged)."""
+        t = np.asarray(times_s, dtype=float)
+        if fs_hz is None or not (math.isfinite(float(fs_hz)) and float(fs_hz) > 0):
+            finite = t[np.isfinite(t)]
+            steps = np.diff(finite)
+            dt = float(np.median(steps)) if steps.size else math.nan
+            fs_hz = 1.0 / dt if math.isfinite(dt) and dt > 0 else None
+        return ~(t > self.input_post_s_at(fs_hz))
 
     def _initial_sigma(self, p: _Prep) -> float:
         noise = p.noise if math.isfinite(p.noise) else 0.0

@@ -7,10 +7,14 @@ int64 ns stamps, (N, 3) float32 accelerations and per-sample uint8 flags.
 
 Policy for imperfect input (chosen and documented here):
 
-- **Re-ordering window** ``reorder_s`` (default 0.01 s): samples are held in a
-  staging area until the newest stamp seen is ``reorder_s`` past them, then
-  committed sorted.  A block that arrives late but within that window is
-  *inserted* in place.  Samples older than the last committed stamp are
+- **Re-ordering window** ``reorder_s`` (default 0.01 s): staged samples that
+  continue the committed sequence without a gap (no interval longer than 1.5
+  nominal periods since the last committed stamp) are committed at once: no
+  block can be missing before them, so waiting would only add latency.  What
+  follows a gap is held in the staging area until the newest stamp seen is
+  ``reorder_s`` past it (the missing block may still arrive), then committed
+  sorted; before the nominal rate is known everything is held that way.  A
+  block that arrives late but within that window is *inserted* in place.  Samples older than the last committed stamp are
   *dropped* and counted (``out_of_order_dropped``); their time span is
   remembered so that impact windows overlapping it are flagged
   ``out_of_order_input``.  Dropping (rather than inserting after commit) keeps
@@ -272,7 +276,8 @@ class SensorBuffer:
         if final or self.reorder_ns == 0:
             k = t.shape[0]
         else:
-            k = int(np.searchsorted(t, self._newest_seen - self.reorder_ns, side='right'))
+            k = max(int(np.searchsorted(t, self._newest_seen - self.reorder_ns, side='right')),
+                    self._contiguous_prefix(t))
         self._stage_t = [t[k:]] if k < t.shape[0] else []
         self._stage_a = [a[k:]] if k < t.shape[0] else []
         self._stage_n = t.shape[0] - k
@@ -364,6 +369,18 @@ class SensorBuffer:
         self._last_ns = int(t[-1])
         self.samples_committed += n
         return Committed(t, a, f, self.epoch)
+
+    def _contiguous_prefix(self, t: np.ndarray) -> int:
+        """How many of the sorted staged stamps ``t`` (ns) continue the committed sequence
+        without a gap of more than 1.5 nominal periods (0 before the rate or a first commit
+        is known): these can be committed without waiting for a late block."""
+        if self._period_ns is None or self._last_ns is None or t.shape[0] == 0:
+            return 0
+        prev = np.empty_like(t)
+        prev[0] = self._last_ns
+        prev[1:] = t[:-1]
+        gaps = np.flatnonzero(t - prev > 1.5 * self._period_ns)
+        return int(gaps[0]) if gaps.shape[0] else int(t.shape[0])
 
     def _saturation_flags(self, a: np.ndarray) -> Optional[np.ndarray]:
         n = a.shape[0]

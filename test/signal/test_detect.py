@@ -76,6 +76,31 @@ def test_streaming_equals_offline_any_block_size(lab):
                 np.testing.assert_allclose(a.windows[s].times_s, b.windows[s].times_s, rtol=0, atol=5e-9)
 
 
+def test_windows_come_out_with_the_block_that_completes_them(lab):
+    """Polling after every 10 ms block (the node's route), each early and whole window comes
+    out of the first poll at which every sensor's pushed data reach its end: no reorder hold
+    for in-order data, and the most lagging sensor's block is processed when it arrives."""
+    streams = {k: SensorStream(v.sensor, v.frame_id, v.times_ns[:int(20e3 * 12)], v.accel[:int(20e3 * 12)],
+                               v.sample_rate_hz) for k, v in lab.streams.items()}
+    cfg = DetectorConfig(clock='watermark', early_post_s=0.031)
+    det = ImpactDetector(cfg)
+    pushed = {}
+    checked = 0
+    for block in stream_blocks(streams, 0.01):
+        before = min(pushed.values()) if len(pushed) == len(streams) else None
+        pushed[block.sensor] = block.stamp_ns + int(round(float(block.t_offset_s[-1]) * 1e9))
+        det.push(block)
+        whole = det.poll()
+        for window, post in [(w, cfg.post_trigger_s) for w in whole] + \
+                            [(e, cfg.early_post_s) for e in det.take_early()]:
+            end_ns = window.onset_ns + int(round(post * 1e9))
+            period_ns = 1e9 / 20e3
+            assert min(pushed.values()) >= end_ns - period_ns        # the data were there ...
+            assert before is not None and before < end_ns + period_ns  # ... and not one block earlier
+            checked += 1
+    assert checked >= 8
+
+
 @pytest.mark.parametrize('rate', [500.0, 1000.0, 50000.0])
 def test_other_rates(rate):
     rng = np.random.default_rng(int(rate))

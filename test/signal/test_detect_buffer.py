@@ -69,6 +69,35 @@ def test_out_of_order_inserted_within_reorder_window():
     assert st.out_of_order_blocks == 1 and st.out_of_order_dropped == 0 and st.gaps == 0
 
 
+def test_contiguous_blocks_committed_at_once_a_gap_held_for_the_late_block():
+    """reorder_s only holds what follows a gap: in-order data are committed on arrival
+    (no added latency), a block after a missing one waits, and the missing block that
+    arrives within reorder_s is still inserted."""
+    b = SensorBuffer('grip', reorder_s=0.02)
+    b.push(blk(0, 200))
+    b.commit()                   # no rate known yet: held like before
+    b.push(blk(200, 200))
+    b.commit()
+    assert b.samples_committed == 0
+    b.push(blk(400, 200))        # newest 29.95 ms: what is 20 ms older goes (rate now known)
+    b.commit()
+    first = b.samples_committed
+    assert 0 < first < 600
+    b.push(blk(600, 200))        # continues the committed samples without a gap
+    c = b.commit()
+    assert b.samples_committed == 800 and b.pending == 0
+    assert int(c.times_ns[-1]) == T0 + int(round(799 / FS * 1e9))
+    b.push(blk(1000, 200))       # block 800..999 missing: held
+    b.commit()
+    assert b.samples_committed == 800 and b.pending == 200
+    b.push(blk(800, 200))        # the late block, within 20 ms: both committed, in order
+    b.commit()
+    t, _, _ = b.valid()
+    assert b.samples_committed == 1200 and np.all(np.diff(t) > 0)
+    st = b.stats()
+    assert st.gaps == 0 and st.out_of_order_dropped == 0 and st.out_of_order_blocks == 1
+
+
 def test_out_of_order_beyond_window_dropped_and_counted():
     b = SensorBuffer('grip', reorder_s=0.0)
     b.push(blk(0, 200))
