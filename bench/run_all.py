@@ -679,7 +679,7 @@ def section_live(cache: Path, work: Path, quick: bool) -> None:
           ['measure', 'value', 'target'], _live_rows(r),
           note=f"data window {r['data_window_s']:.1f} s (first to last sensor block at the monitor); "
                'accel_stream simulates the session on the fly, so its CPU includes the simulator, which '
-               'computes each stroke around its impact, on the same 2 cores as the fit.')
+               'computes each 0.5 s chunk one chunk ahead in a nice +10 thread, on the same 2 cores as the fit.')
     name = f'block_{int(dur)}s'
     ensure_bag(cache, name, ['--duration', str(int(dur))])
     log(f'live block session: 3 x 20 kHz for {dur:g} s, replayed from {name}')
