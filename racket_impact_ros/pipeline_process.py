@@ -7,14 +7,19 @@ time there (25-112 ms of its thread's CPU) against 19 ms CPU alone.
 :class:`PipelineProcess` runs the two pipeline stages (:meth:`ImpactPipeline.estimate_window` and
 :meth:`ImpactPipeline.process`) in one child process instead (started with
 'spawn': the node's DDS threads are not forked), which has its own
-interpreter and can run on another core. Windows and results cross as
-pickles (about 0.1 MB per impact).
+interpreter and can run on another core. Windows and results cross a
+``multiprocessing`` pipe as pickles (about 0.1 MB per impact), sent and
+received by the calling thread itself: a ``ProcessPoolExecutor`` hands each
+call and each result through helper threads of the calling process, and
+every hand-over waits for the interpreter lock, which the executor's decode
+loop holds most of the time (measured with a busy thread in the caller: 23 ms
+of overhead per call with the pool, 1-6 ms with the pipe).
 
 If the child cannot be started or dies, every later call runs in the
 calling process on the ``fallback`` pipeline (the node's own), so an impact
-is never lost to it; ``failed`` says why. The child ends itself within
-``PARENT_POLL_S`` when its parent is gone (a node killed with SIGKILL
-leaves no orphan behind). ROS-free.
+is never lost to it; ``failed`` says why. The child ends itself when its
+parent is gone (end of file on the pipe, or re-parenting within
+``PARENT_POLL_S``): a node killed with SIGKILL leaves no orphan behind. ROS-free.
 """
 from __future__ import annotations
 
@@ -23,18 +28,16 @@ import os
 import signal
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Optional
 
 from racket_impact_ros.blas_threads import default_single_thread
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.signal.detect import DetectorConfig
 
-#: The child process's pipeline (set once by ``_start`` in the child; never used in the parent).
-_CHILD_PIPELINE: Optional[ImpactPipeline] = None
 #: How often (s) the child checks that its parent still exists.
 PARENT_POLL_S = 0.5
+#: Longest wait (s) for the child to end at ``close`` before it is terminated.
+CLOSE_TIMEOUT_S = 30.0
 
 
 def _exit_with_parent(parent_pid: int) -> None:
@@ -44,28 +47,36 @@ def _exit_with_parent(parent_pid: int) -> None:
     os._exit(0)
 
 
-def _start(presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
-    """Child initializer: one BLAS thread, then the pipeline (the surrogate comes from the disk cache).
+def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
+    """The child: one BLAS thread, the pipeline (the surrogate comes from the disk cache),
+    'ready', then one reply per request until the pipe closes or a None request arrives.
 
     Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
     stopped by its parent's shutdown (which first finishes the impacts still pending)."""
-    global _CHILD_PIPELINE
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name='exit_with_parent', daemon=True).start()
     default_single_thread()
-    _CHILD_PIPELINE = ImpactPipeline(presets, detector_config, support=support)
-
-
-def _estimate_window(window) -> WindowEstimate:
-    return _CHILD_PIPELINE.estimate_window(window)
-
-
-def _process(window, truth, early) -> ImpactResult:
-    return _CHILD_PIPELINE.process(window, truth, early)
-
-
-def _ready() -> bool:
-    return _CHILD_PIPELINE is not None
+    pipeline = ImpactPipeline(presets, detector_config, support=support)
+    stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
+    conn.send(('ready', None))
+    while True:
+        try:
+            request = conn.recv()
+        except (EOFError, OSError):
+            return   # the parent is gone
+        if request is None:
+            return
+        name, args = request
+        try:
+            reply = ('ok', stages[name](*args))
+        except Exception as exc:  # noqa: BLE001 - raised again in the parent
+            reply = ('error', exc)
+        try:
+            conn.send(reply)
+        except (OSError, ValueError):
+            return
+        except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
+            conn.send(('error', RuntimeError(f'{type(exc).__name__}: {exc}')))
 
 
 class PipelineProcess:
@@ -76,6 +87,7 @@ class PipelineProcess:
     child is unavailable.
     start_timeout_s (s): longest wait for the child to build its pipeline.
     on_failure(reason): told once when the child is given up (at start or later).
+    Calls may come from any thread; they are served one at a time.
     """
 
     def __init__(self, fallback: ImpactPipeline, start_timeout_s: float = 120.0,
@@ -83,12 +95,20 @@ class PipelineProcess:
         self.fallback = fallback
         self.failed: Optional[str] = None
         self._on_failure = on_failure
-        self._pool: Optional[ProcessPoolExecutor] = None
+        self._lock = threading.Lock()
+        self._conn = None
+        self._process = None
         try:
-            self._pool = ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context('spawn'), initializer=_start,
-                initargs=(fallback.presets, fallback.detector_config, fallback.support))
-            if not self._pool.submit(_ready).result(timeout=start_timeout_s):
+            context = multiprocessing.get_context('spawn')
+            self._conn, child_end = context.Pipe(duplex=True)
+            self._process = context.Process(
+                target=_child_main, name='impact_pipeline', daemon=True,
+                args=(child_end, fallback.presets, fallback.detector_config, fallback.support))
+            self._process.start()
+            child_end.close()
+            if not self._conn.poll(start_timeout_s):
+                raise TimeoutError(f'the child built no pipeline within {start_timeout_s:g} s')
+            if self._conn.recv()[0] != 'ready':
                 raise RuntimeError('the child built no pipeline')
         except Exception as exc:  # noqa: BLE001 - no child: run in this process
             self._give_up(exc)
@@ -96,33 +116,62 @@ class PipelineProcess:
     @property
     def in_child(self) -> bool:
         """Whether calls currently run in the child process."""
-        return self._pool is not None
+        return self._conn is not None
 
-    def estimate_window(self, window) -> WindowEstimate:
+    @property
+    def pid(self) -> Optional[int]:
+        """The child's process id (None when there is no child)."""
+        return self._process.pid if self._process is not None else None
+
+    def estimate_window(self, window) -> Optional[WindowEstimate]:
         """:meth:`ImpactPipeline.estimate_window`, in the child."""
-        return self._call(_estimate_window, self.fallback.estimate_window, window)
+        return self._call('estimate_window', self.fallback.estimate_window, window)
 
     def process(self, window, truth: Optional[dict] = None, early: Optional[WindowEstimate] = None) -> ImpactResult:
         """:meth:`ImpactPipeline.process`, in the child."""
-        return self._call(_process, self.fallback.process, window, truth, early)
+        return self._call('process', self.fallback.process, window, truth, early)
 
     def close(self) -> None:
-        """Stop the child (waits for the call in progress)."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
-
-    def _call(self, remote, local, *args):
-        if self._pool is not None:
+        """Stop the child (after the call in progress)."""
+        with self._lock:
+            conn, process = self._conn, self._process
+            self._conn = self._process = None
+        if conn is not None:
             try:
-                return self._pool.submit(remote, *args).result()
-            except BrokenProcessPool as exc:
-                self._give_up(exc)
+                conn.send(None)
+            except (OSError, ValueError):
+                pass
+            conn.close()
+        if process is not None:
+            process.join(CLOSE_TIMEOUT_S)
+            if process.is_alive():
+                process.terminate()
+                process.join(5.0)
+
+    def _call(self, name: str, local, *args):
+        with self._lock:
+            if self._conn is not None:
+                try:
+                    self._conn.send((name, args))
+                    status, value = self._conn.recv()
+                except (EOFError, OSError) as exc:
+                    code = self._process.exitcode if self._process is not None else None
+                    self._give_up(ChildProcessError(f'the pipeline child process ended (exit code {code}; '
+                                                    f'{type(exc).__name__})'))
+                else:
+                    if status == 'error':
+                        raise value
+                    return value
         return local(*args)
 
     def _give_up(self, exc: BaseException) -> None:
         self.failed = f'{type(exc).__name__}: {exc}'
-        if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+        process, self._process = self._process, None
+        if process is not None and process.pid is not None:   # pid: None unless started
+            if process.is_alive():
+                process.kill()
+            process.join(5.0)
         self._on_failure(self.failed)

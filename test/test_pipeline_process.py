@@ -64,7 +64,7 @@ def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
     still needs its child to finish the pending impacts."""
     import time
     early, _, _ = windows
-    pids = list(child._pool._processes)
+    pids = [child.pid]
     for pid in pids:
         os.kill(pid, signal.SIGINT)
     time.sleep(1.0)   # let the child handle it before the next call
@@ -76,10 +76,9 @@ def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
 def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windows):
     early, whole, _ = windows
     child.estimate_window(early[0])
-    for pid in list(child._pool._processes):
-        os.kill(pid, signal.SIGKILL)
+    os.kill(child.pid, signal.SIGKILL)
     result = child.process(whole[0])
-    assert not child.in_child and 'BrokenProcessPool' in child.failed
+    assert not child.in_child and 'ChildProcessError' in child.failed and child.pid is None
     assert _untimed(result.event) == _untimed(pipeline.process(whole[0]).event)
     assert child.estimate_window(early[1]).estimate.ok      # and so on, in this process
 
@@ -107,7 +106,7 @@ def test_the_child_ends_when_its_parent_is_killed(tmp_path):
         'if __name__ == "__main__":\n'
         '    stages = PipelineProcess(ImpactPipeline())\n'
         '    assert stages.in_child, stages.failed\n'
-        '    print(*stages._pool._processes, flush=True)\n'
+        '    print(stages.pid, flush=True)\n'
         '    time.sleep(600)\n')
     parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
     try:

@@ -9,6 +9,7 @@ measured waveforms (block encoding) and periodic ``/diagnostics``.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from typing import Dict
 
@@ -31,6 +32,8 @@ from racket_impact_ros.streams import (DIAGNOSTICS_TOPIC, ENCODINGS, EVENTS_TOPI
                                        TRUTH_TOPIC, waveform_topic)
 
 MSG_CLASSES = {'block': PointCloud2, 'imu': Imu}
+#: Interpreter thread switch interval of the node's process (s; Python's default 0.005), see main().
+SWITCH_INTERVAL_S = 0.001
 DECODERS = {'block': encodings.decode_block, 'imu': encodings.decode_imu}
 
 
@@ -244,7 +247,14 @@ class ImpactPredictor(Node):
 
 
 def main(args=None) -> int:
-    """Entry point of ``impact_predictor``."""
+    """Entry point of ``impact_predictor``.
+
+    The interpreter's thread switch interval is lowered to ``SWITCH_INTERVAL_S``: the worker
+    thread that talks to the pipeline's child waits for the interpreter lock each time a
+    pipe read returns, while the executor thread decoding the streams holds it; at the
+    default 5 ms a call to the child cost 17 ms of such waits against a busy thread, 4 ms at 1 ms.
+    """
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     return run_node(ImpactPredictor, args)
 
 

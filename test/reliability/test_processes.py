@@ -291,7 +291,7 @@ def test_kill_9_of_the_pipeline_child_loses_no_stroke():
         code, err = rig.close()
     one_each(events, truth)
     assert all(e['prediction'] is not None for e in events)
-    assert values['pipeline_in_child_process'] == 'False' and 'BrokenProcessPool' in values['child_process_failure']
+    assert values['pipeline_in_child_process'] == 'False' and 'ChildProcessError' in values['child_process_failure']
     assert values['processing_errors'] == '0' and values['early_estimates_used'] == str(len(truth))
     assert code == 0 and 'no child process for the pipeline' in err, err
 
