@@ -44,8 +44,8 @@ class WindowWorker:
     hold of a window for its truth record while ``expect_truth`` is set.
     prepare(early_window) -> any: work done on an early window; its result
     is passed as process(window, truth, prepared) for the whole window of
-    the same onset (a failing prepare is counted in ``prepare_errors`` and
-    the whole window is processed without it).
+    the same onset (None: nothing prepared; a failing prepare is counted in
+    ``prepare_errors``; either way the whole window is processed without it).
     """
 
     def __init__(self, process: Callable[..., ImpactResult],
