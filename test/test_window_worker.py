@@ -119,6 +119,8 @@ def test_early_windows_are_prepared_and_handed_to_their_whole_window():
         prepared_for.append(early.onset_ns)
         if early.onset_ns == 2:
             raise ValueError('bad early window')
+        if early.onset_ns == 3:
+            return None     # nothing to prepare (e.g. a sensor too slow for the early window)
         return f'prepared {early.onset_ns}'
 
     def process(win, truth, prepared=None):
@@ -126,13 +128,14 @@ def test_early_windows_are_prepared_and_handed_to_their_whole_window():
 
     from racket_impact_ros.signal.detect import EarlyWindow
     worker = WindowWorker(process, published.append, truth_wait_s=0.0, prepare=prepare)
-    worker.submit_early([EarlyWindow(1, {}), EarlyWindow(2, {})])
-    worker.submit([window(1), window(2), window(3)])
-    assert wait_until(lambda: len(published) == 3)
+    worker.submit_early([EarlyWindow(1, {}), EarlyWindow(2, {}), EarlyWindow(3, {})])
+    worker.submit([window(1), window(2), window(3), window(4)])
+    assert wait_until(lambda: len(published) == 4)
     assert worker.close()
-    assert prepared_for == [1, 2]
-    # onset 1 reuses its early result; 2's prepare failed and 3 had none: processed without
-    assert published == [(1, 'prepared 1'), (2, None), (3, None)]
+    assert prepared_for == [1, 2, 3]
+    # onset 1 reuses its early result; 2's prepare failed, 3's prepared nothing and 4 had none:
+    # processed without
+    assert published == [(1, 'prepared 1'), (2, None), (3, None), (4, None)]
     assert worker.prepared_used == 1 and worker.prepare_errors == 1
 
 
