@@ -484,6 +484,14 @@ def _cpu_fraction(samples: list, t0: float, t1: float) -> Optional[float]:
     return (cb - ca) / (b - a) if b > a else None
 
 
+def _window_ends_ns():
+    """(early window end, whole window end) after the onset, ns, as impact_predictor cuts them
+    with its defaults (the pipeline's early windows, the detector's post-trigger window)."""
+    from racket_impact_ros.pipeline import ImpactPipeline
+    config = ImpactPipeline(early_windows=True).detector_config
+    return int(round(config.early_post_s * 1e9)), int(round(config.post_trigger_s * 1e9))
+
+
 def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encoding: str,
                  monitor_sensors: bool, qos_depth: Optional[int] = None, bag: Optional[Path] = None) -> dict:
     """One session through the three node processes; measurements of the run.
@@ -629,7 +637,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
                             'p99': 1e3 * pct(proc_t, 99) if len(proc_t) else None,
                             'max': 1e3 * float(proc_t.max()) if len(proc_t) else None}
     if monitor_sensors and mon.events:
-        post_ns = 50_000_000
+        early_ns, post_ns = _window_ends_ns()
         per = {}
         for s in SENSORS:
             arr = np.array([(b[0], b[1]) for b in mon.blocks[s]], dtype=float)
@@ -647,16 +655,16 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
                     w.append(arr[i])
             return max(w) if len(w) == len(SENSORS) else None
 
-        for arrived, onset, _pt, _fl in mon.events:
+        for arrived, onset, processing, _flags in mon.events:
             closed = completed(onset + post_ns)
             if closed is not None:
                 lat.append(arrived - closed)
                 # per event (ms after the window's data were complete): when the data reached the
-                # early window's end (25 ms after the onset), when the event arrived; processing time
-                early = completed(onset + 25_000_000)
+                # early window's end, when the event arrived; processing time
+                early = completed(onset + early_ns)
                 rows.append({'onset_ns': int(onset), 'early_data_ms': None if early is None else
                              round(1e3 * (early - closed), 2), 'event_ms': round(1e3 * (arrived - closed), 2),
-                             'processing_ms': round(1e3 * float(_pt), 2)})
+                             'processing_ms': round(1e3 * float(processing), 2)})
         res['latency_events'] = rows
         lat = np.array(lat)
         res['latency_ms'] = {'n': len(lat), 'median': 1e3 * float(np.median(lat)), 'p90': 1e3 * pct(lat, 90),

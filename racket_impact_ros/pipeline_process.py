@@ -13,56 +13,56 @@ received by the calling thread itself: a ``ProcessPoolExecutor`` hands each
 call and each result through helper threads of the calling process, and
 every hand-over waits for the interpreter lock, which the executor's decode
 loop holds most of the time (measured with a busy thread in the caller: 23 ms
-of overhead per call with the pool, 1-6 ms with the pipe).
+of overhead per call with the pool, 17 ms with the pipe, 4 ms with the pipe
+and the node's 1 ms switch interval).
 
 If the child cannot be started or dies, every later call runs in the
 calling process on the ``fallback`` pipeline (the node's own), so an impact
 is never lost to it; ``failed`` says why. The child ends itself when its
-parent is gone (end of file on the pipe, or re-parenting within
-``PARENT_POLL_S``): a node killed with SIGKILL leaves no orphan behind. ROS-free.
+parent is gone (end of file or a broken pipe: the parent holds the only other
+end), so a node killed with SIGKILL leaves no orphan behind. The child
+inherits the node's environment, one BLAS thread included
+(``racket_impact_ros.blas_threads``). ROS-free.
 """
 from __future__ import annotations
 
 import multiprocessing
-import os
 import signal
 import threading
-import time
+from multiprocessing.reduction import ForkingPickler
 from typing import Callable, Optional
 
-from racket_impact_ros.blas_threads import default_single_thread
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.signal.detect import DetectorConfig
 
-#: How often (s) the child checks that its parent still exists.
-PARENT_POLL_S = 0.5
 #: Longest wait (s) for the child to end at ``close`` before it is terminated.
 CLOSE_TIMEOUT_S = 30.0
 
 
-def _exit_with_parent(parent_pid: int) -> None:
-    """Child thread: end the process once it has been re-parented (its parent died)."""
-    while os.getppid() == parent_pid:
-        time.sleep(PARENT_POLL_S)
-    os._exit(0)
+def _encoded(reply) -> bytes:
+    """``reply`` pickled as ``Connection.send`` would; one that cannot be pickled (its result or
+    exception) becomes an error naming why."""
+    try:
+        return ForkingPickler.dumps(reply)
+    except Exception as exc:  # noqa: BLE001 - any pickling failure
+        return ForkingPickler.dumps(('error', RuntimeError(f'{type(exc).__name__}: {exc}')))
 
 
 def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
-    """The child: one BLAS thread, the pipeline (the surrogate comes from the disk cache),
-    'ready', then one reply per request until the pipe closes or a None request arrives.
+    """The child: the pipeline (the surrogate comes from the disk cache), 'ready', then one
+    reply per request until the pipe closes (the parent is gone) or a None request arrives.
 
     Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
     stopped by its parent's shutdown (which first finishes the impacts still pending)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name='exit_with_parent', daemon=True).start()
-    default_single_thread()
     pipeline = ImpactPipeline(presets, detector_config, support=support)
     stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
-    conn.send(('ready', None))
+    reply = ('ready', None)
     while True:
         try:
+            conn.send_bytes(_encoded(reply))
             request = conn.recv()
-        except (EOFError, OSError):
+        except (EOFError, OSError, ValueError):
             return   # the parent is gone
         if request is None:
             return
@@ -71,12 +71,6 @@ def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, sup
             reply = ('ok', stages[name](*args))
         except Exception as exc:  # noqa: BLE001 - raised again in the parent
             reply = ('error', exc)
-        try:
-            conn.send(reply)
-        except (OSError, ValueError):
-            return
-        except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
-            conn.send(('error', RuntimeError(f'{type(exc).__name__}: {exc}')))
 
 
 class PipelineProcess:

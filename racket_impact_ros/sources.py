@@ -143,7 +143,7 @@ SIM_AHEAD_NICE = 10
 
 def _lower_this_threads_priority() -> None:
     """Linux: raise the calling thread's nice value to SIM_AHEAD_NICE (threads have their own;
-    never lowered again, so repeated calls do nothing). Elsewhere, or refused: no change."""
+    a thread already that low keeps its value). Elsewhere, or refused: no change."""
     try:
         tid = threading.get_native_id()
         if os.getpriority(os.PRIO_PROCESS, tid) < SIM_AHEAD_NICE:
@@ -180,12 +180,12 @@ class SimMessageSource(MessageSource):
                                            chunk_s=chunk_s)
         self._queue: List[OutMessage] = []
         self._cursor = 0
-        self._ahead = ThreadPoolExecutor(max_workers=1, thread_name_prefix='sim_ahead')
+        self._ahead = ThreadPoolExecutor(max_workers=1, thread_name_prefix='sim_ahead',
+                                         initializer=_lower_this_threads_priority)
         self._next_chunk: Future = self._ahead.submit(self._simulate_next)
 
     def _simulate_next(self) -> Optional[List[OutMessage]]:
         """The next chunk's messages in publishing order (None at the end of the session)."""
-        _lower_this_threads_priority()
         chunk = next(self._chunks, None)
         if chunk is None:
             return None

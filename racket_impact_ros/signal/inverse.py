@@ -412,6 +412,25 @@ def _cumtrapz(a: np.ndarray, dt) -> np.ndarray:
     return out
 
 
+def _valid_rate(fs_hz: Any) -> bool:
+    """Whether ``fs_hz`` is a usable sample rate (a finite number > 0 Hz)."""
+    try:
+        fs = float(fs_hz)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(fs) and fs > 0
+
+
+def _sample_rate_hz(fs_given: Any, times_s: np.ndarray) -> float:
+    """The given rate (Hz) if usable, else the inverse median spacing of the finite
+    ``times_s`` (s); NaN when neither gives one."""
+    if _valid_rate(fs_given):
+        return float(fs_given)
+    steps = np.diff(times_s)
+    dt = float(np.median(steps)) if steps.size else math.nan
+    return 1.0 / dt if dt > 0 else math.nan
+
+
 def _runs(mask: np.ndarray) -> List[Tuple[int, int]]:
     """(start, stop) index pairs of the True runs of a boolean array."""
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
@@ -1018,13 +1037,7 @@ class ImpactEstimator:
         if tg.size < 16:
             flags.append(f'unusable_sensor:{name}')
             return None
-        try:
-            fs = float(fs_given)
-        except (TypeError, ValueError):
-            fs = math.nan
-        dt_med = float(np.median(np.diff(tg)))
-        if not (math.isfinite(fs) and fs > 0):
-            fs = 1.0 / dt_med if dt_med > 0 else math.nan
+        fs = _sample_rate_hz(fs_given, tg)
         if not (math.isfinite(fs) and fs > 0):
             flags.append(f'unusable_sensor:{name}')
             return None
@@ -1195,8 +1208,7 @@ class ImpactEstimator:
         ``_prepare`` leaves out) + one sample period + ``input_margin_s``. Later samples are
         cut off first, so the estimate of a window does not depend on how far past this the
         window reaches: a caller may estimate as soon as the data reach this time."""
-        fs = float(fs_hz) if fs_hz is not None and math.isfinite(float(fs_hz)) and float(fs_hz) > 0 \
-            else SLOWEST_RATE_HZ
+        fs = float(fs_hz) if _valid_rate(fs_hz) else SLOWEST_RATE_HZ
         fc = min(self.lowpass_hz, 0.45 * fs)
         return self.window_post_s + 1.5 / fc + 1.0 / fs + self.input_margin_s
 
@@ -1217,12 +1229,7 @@ class ImpactEstimator:
         those later than ``input_post_s_at(fs_hz)``; ``fs_hz`` None or invalid: the median
         spacing of the finite times decides (non-finite times are kept: they are flagged)."""
         t = np.asarray(times_s, dtype=float)
-        if fs_hz is None or not (math.isfinite(float(fs_hz)) and float(fs_hz) > 0):
-            finite = t[np.isfinite(t)]
-            steps = np.diff(finite)
-            dt = float(np.median(steps)) if steps.size else math.nan
-            fs_hz = 1.0 / dt if math.isfinite(dt) and dt > 0 else None
-        return ~(t > self.input_post_s_at(fs_hz))
+        return ~(t > self.input_post_s_at(_sample_rate_hz(fs_hz, t[np.isfinite(t)])))
 
     def _initial_sigma(self, p: _Prep) -> float:
         noise = p.noise if math.isfinite(p.noise) else 0.0

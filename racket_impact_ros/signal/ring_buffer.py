@@ -14,12 +14,13 @@ Policy for imperfect input (chosen and documented here):
   follows a gap is held in the staging area until the newest stamp seen is
   ``reorder_s`` past it (the missing block may still arrive), then committed
   sorted; before the nominal rate is known everything is held that way.  A
-  block that arrives late but within that window is *inserted* in place.  Samples older than the last committed stamp are
-  *dropped* and counted (``out_of_order_dropped``); their time span is
-  remembered so that impact windows overlapping it are flagged
-  ``out_of_order_input``.  Dropping (rather than inserting after commit) keeps
-  the causal filters downstream exact: a committed sample is never revised.
-  ``reorder_s = 0`` gives the lowest latency (commit at once).
+  block that arrives late but within that window is *inserted* in place.
+  Samples older than the last committed stamp are *dropped* and counted
+  (``out_of_order_dropped``); their time span is remembered so that impact
+  windows overlapping it are flagged ``out_of_order_input``.  Dropping
+  (rather than inserting after commit) keeps the causal filters downstream
+  exact: a committed sample is never revised.  ``reorder_s = 0`` commits
+  everything at once (a late block is then always dropped).
 - **Duplicates**: a stamp within ``dup_tol_ns`` of an earlier one (committed or
   staged) is dropped and counted; the first arrival wins.
 - **Gaps**: the nominal sample period is the median interval of the first
