@@ -15,11 +15,18 @@ A detection matches a stroke when its onset is within 5 ms of the truth
 False impacts are unmatched detections, per 1000 s of recording.  Onset error =
 detected onset - true contact start (ms, positive = late).
 
+Simulator sessions and the corpus (a racket: the default presets) are run
+with the pipeline's detector settings, which move the grip's kink-fit onset
+back by the bending-wave front's travel from the face centre
+(``racket_impact_ros.model.bending_wave``); the synthetic sessions are modal
+responses that start everywhere at contact, so they are run without it.
+
 Usage: python bench/detection_eval.py [--seeds 3] [--swing-seconds 1000] [--quick]
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -28,6 +35,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
+from racket_impact_ros.pipeline import PresetNames, grip_wave_travel
 from racket_impact_ros.signal.detect import DetectorConfig, ImpactWindow, detect_offline
 from racket_impact_ros.signal.synthetic import SensorSpec, default_sensors, make_session, random_impacts
 
@@ -202,9 +210,11 @@ def main() -> int:
     args = ap.parse_args()
     seeds = list(range(1, 2 if args.quick else args.seeds + 1))
     cfg = DetectorConfig()
+    objects = PresetNames().resolve()
+    racket_cfg = dataclasses.replace(cfg, primary_wave=grip_wave_travel(objects['racket'], objects['layout']))
     tallies: List[Tally] = []
-    tallies += eval_sim(('default_lab', 'noisy', 'consumer_imu'), seeds, cfg)
-    tallies += eval_bags(cfg)
+    tallies += eval_sim(('default_lab', 'noisy', 'consumer_imu'), seeds, racket_cfg)
+    tallies += eval_bags(racket_cfg)
     if not args.quick:
         tallies += eval_synthetic(seeds, cfg)
     tallies.append(eval_swing_only(250.0 if args.quick else args.swing_seconds, cfg))

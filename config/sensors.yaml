@@ -12,6 +12,11 @@
 #   elbow_model 'chain'  : the same rigid chain driven by the predicted wrist
 #                          motion, elbow = kappa x wrist (flag elbow_rigid_chain).
 #
+# grip_sensor_bandwidth_hz: the handle accelerometer's -3 dB bandwidth (its
+#   datasheet); the detector moves its onset back by the bending-wave front's
+#   travel from the face centre to the sensor at that frequency
+#   (racket_impact_ros/model/bending_wave.py).
+#
 # Tissue parameters: a one-resonance envelope of published hand-to-wrist
 # transmissibility (shaker, cylindrical handle, power grip):
 #   Reynolds & Angevine 1977, J. Sound Vib. 51: 5-30 Hz transmitted with
@@ -37,6 +42,7 @@
         description: "Kawazoe 1997 sensor positions (handle accelerometer 210 mm from the grip end, wrist, elbow); skin-mounted wrist through the hand tissue, elbow by the rigid chain"
         hand_grip_from_grip_end_m: 0.05
         grip_sensor_from_grip_end_m: 0.210
+        grip_sensor_bandwidth_hz: 10000.0
         grip_frame_id: grip_accel_link
         wrist_frame_id: wrist_accel_link
         elbow_frame_id: elbow_accel_link
@@ -50,6 +56,7 @@
         description: "Same positions, Kawazoe's own arm reading: wrist = racket motion at P1 (Eq 29 + 30), elbow = rigid-body chain only"
         hand_grip_from_grip_end_m: 0.05
         grip_sensor_from_grip_end_m: 0.210
+        grip_sensor_bandwidth_hz: 10000.0
         grip_frame_id: grip_accel_link
         wrist_frame_id: wrist_accel_link
         elbow_frame_id: elbow_accel_link

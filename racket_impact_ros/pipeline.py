@@ -27,7 +27,9 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from racket_impact_ros import config
+from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.model.predictor import Predictor
+from racket_impact_ros.model.properties import Racket, SensorLayout
 from racket_impact_ros.signal.detect import DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, stream_blocks
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
@@ -141,6 +143,13 @@ class TruthIndex:
         return best
 
 
+def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
+    """Bending-wave front travel from the face centre to the grip sensor (impacts spread over the face)."""
+    return WaveTravel.for_racket(racket.flexural_rigidity_nm2, racket.mass_kg, racket.length_m,
+                                 racket.face_centre_from_grip_end_m, layout.grip_sensor_from_grip_end_m,
+                                 racket.face_half_length_m, layout.grip_sensor_bandwidth_hz)
+
+
 class ImpactPipeline:
     """Detection-to-event processing for one racket/ball/strings/arm/layout."""
 
@@ -154,8 +163,11 @@ class ImpactPipeline:
         self.objects = presets.resolve()
         self.predictor = Predictor(**self.objects)
         self.support = support
-        self.detector_config = detector_config or DetectorConfig()
         racket = self.objects['racket']
+        self.detector_config = detector_config or DetectorConfig()
+        if self.detector_config.primary_wave is None and self.detector_config.primary == 'grip':
+            self.detector_config = dataclasses.replace(self.detector_config,
+                                                       primary_wave=grip_wave_travel(racket, self.objects['layout']))
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,

@@ -142,6 +142,9 @@ class SensorLayout:
     transmissibility with wrist_tissue_frequency_hz / wrist_tissue_damping_ratio
     (``racket_impact_ros.model.tissue``; sources there and in config/sensors.yaml).
 
+    grip_sensor_bandwidth_hz: the handle accelerometer's own -3 dB bandwidth, which
+    sets the fastest bending-wave front it sees (``racket_impact_ros.model.bending_wave``).
+
     elbow_model: 'paper' -- the arm chain's rigid-body response to the racket's
     rigid-body motion at P1 only (frame vibrations never reach the elbow; the
     paper leaves the elbow unsolved). 'chain' -- the same rigid two-link chain
@@ -154,6 +157,7 @@ class SensorLayout:
     description: str
     hand_grip_from_grip_end_m: float = quantity('m', 0.0, 0.25)
     grip_sensor_from_grip_end_m: float = quantity('m', 0.0, 0.4)
+    grip_sensor_bandwidth_hz: float = quantity('Hz', 50.0, 1.0e5, default=10000.0)
     grip_frame_id: str = 'grip_accel_link'
     wrist_frame_id: str = 'wrist_accel_link'
     elbow_frame_id: str = 'elbow_accel_link'

@@ -54,6 +54,7 @@ sensors, or the ``now_ns`` given to :meth:`ImpactDetector.poll` if later.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import deque
@@ -63,6 +64,7 @@ from typing import Deque, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from scipy import signal as sps
 
+from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.signal.onset import OnsetEstimate, pick_onset
 from racket_impact_ros.signal.ring_buffer import (FLAG_GAP_BEFORE, FLAG_NONFINITE, FLAG_SATURATED, Committed,
                                                   SensorBuffer)
@@ -152,6 +154,9 @@ class DetectorConfig:
     #: > 0: also hand out early windows, [onset - pre_trigger_s, onset + early_post_s], as soon as
     #: every sensor's data reach their end (``ImpactDetector.take_early``); 0: none
     early_post_s: float = 0.0
+    #: bending-wave front travel from the impact to the primary sensor: the kink fit's onset
+    #: (the front's arrival) is moved back by its delay to the contact start; None: no correction
+    primary_wave: Optional[WaveTravel] = None
 
     def __post_init__(self):
         for f in fields(self):
@@ -172,6 +177,8 @@ class DetectorConfig:
                              f'got {self.release_ratio}')
         if self.clock not in ('newest', 'watermark'):
             raise ValueError(f"DetectorConfig.clock must be 'newest' or 'watermark', got {self.clock!r}")
+        if self.primary_wave is not None and not isinstance(self.primary_wave, WaveTravel):
+            raise ValueError(f'DetectorConfig.primary_wave must be a WaveTravel or None, got {self.primary_wave!r}')
         self.sensors = tuple(self.sensors)
         self.fallback = tuple(self.fallback)
         if not self.sensors or len(set(self.sensors)) != len(self.sensors):
@@ -799,6 +806,9 @@ class ImpactDetector:
                              contact_time_s=cfg.contact_time_s)
         if est is None:
             est = OnsetEstimate(T, max(2.0 / fs, cfg.onset_search_s / 2), 'trigger', 0.0, 0.0)
+        if est.method == 'ramp_fit' and cand.sensor == cfg.primary and cfg.primary_wave is not None:
+            est = dataclasses.replace(est, onset_ns=est.onset_ns - int(round(cfg.primary_wave.delay_s(fs) * 1e9)),
+                                      uncertainty_s=math.hypot(est.uncertainty_s, cfg.primary_wave.sigma_s(fs)))
         return est
 
     def _cut_early(self, cand: _Candidate, onset: int, t0: int, t1: int) -> None:
