@@ -42,6 +42,14 @@ TRUTH_MATCH_S = 0.005
 #: Early windows reach this far (s) past the estimator's input horizon (float-rounding room).
 EARLY_WINDOW_MARGIN_S = 0.001
 #: Prediction scalars whose uncertainty is propagated from the estimate.
+#: duration (s) over which the record's predicted peaks are searched (Predictor.predict's default)
+PREDICTION_DURATION_S = 0.1
+#: the perturbed predictions of prediction_sigma search their peaks up to the last lobe of the
+#: central prediction reaching this fraction of its peak (a step of half a sigma cannot double a
+#: lobe), times PEAK_HORIZON_FACTOR plus PEAK_HORIZON_MARGIN_S (s); see _peak_horizon_s
+PEAK_RIVAL_FRACTION = 0.5
+PEAK_HORIZON_FACTOR = 1.25
+PEAK_HORIZON_MARGIN_S = 0.003
 SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
               'reduced_mass_kg', 'grip_peak_accel_mps2', 'wrist_peak_accel_mps2', 'elbow_peak_accel_mps2')
 
@@ -141,6 +149,27 @@ class TruthIndex:
             if dt <= best_dt:
                 best, best_dt = record, dt
         return best
+
+
+def _prediction_record(prediction) -> dict:
+    """The event's ``prediction`` object from a Prediction (inputs dropped, speeds named)."""
+    record = prediction.to_dict()
+    record.pop('inputs', None)
+    record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
+    record['racket_speed_mps'] = prediction.racket_speed_mps
+    record['racket_speed_source'] = 'swing_model'
+    return record
+
+
+def _peak_horizon_s(prediction) -> float:
+    """How long after contact (s) a slightly perturbed prediction's peaks can lie: every lobe
+    that could become a peak (at least ``PEAK_RIVAL_FRACTION`` of the peak of ``prediction``,
+    made with waveforms, on any sensor) lies before it, with a margin; at most the
+    prediction's own duration."""
+    t = prediction.t_s
+    last = max(float(t[np.flatnonzero(np.abs(w) >= PEAK_RIVAL_FRACTION * np.max(np.abs(w)))[-1]])
+               for w in prediction.waveforms.values())
+    return min(prediction.duration_s, PEAK_HORIZON_FACTOR * last + PEAK_HORIZON_MARGIN_S)
 
 
 def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
@@ -249,11 +278,10 @@ class ImpactPipeline:
         waveforms: Dict[str, Dict[str, np.ndarray]] = {}
         if estimate.ok:
             event['prediction'], event['prediction_sigma'] = early.prediction, early.prediction_sigma
-            shifted = {s: times[s] - estimate.onset_shift_s for s in times}
+            predicted = self._predicted_waveforms(estimate, times)
             for sensor in times:
-                model = self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps, shifted[sensor])
                 waveforms[sensor] = {'t_s': times[sensor], 'measured': measured[sensor],
-                                     'predicted': model[sensor]}
+                                     'predicted': predicted[sensor]}
         else:
             flags.append('no_prediction')
             for sensor in times:
@@ -276,6 +304,16 @@ class ImpactPipeline:
             times[sensor] = np.asarray(data.times_s, dtype=np.float64)
             rates[sensor] = float(data.sample_rate_hz)
         return measured, times, rates
+
+    def _predicted_waveforms(self, estimate: Estimate, times: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+        """Predicted shock-axis accelerations (m/s^2) at the estimate, at each sensor's sample times
+        (s after the detected onset), from one forward-model call over all sensors' times
+        (the model is evaluated pointwise in time)."""
+        names = list(times)
+        flat = np.concatenate([times[s] for s in names]) - estimate.onset_shift_s
+        model = self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps, flat)
+        ends = np.cumsum([len(times[s]) for s in names])
+        return {s: model[s][end - len(times[s]):end] for s, end in zip(names, ends)}
 
     @staticmethod
     def _detection_json(window: ImpactWindow, rates: Dict[str, float]) -> dict:
@@ -309,31 +347,29 @@ class ImpactPipeline:
             }
         return out
 
-    def _prediction_at(self, location_m: float, relative_speed_mps: float):
+    def _prediction_at(self, location_m: float, relative_speed_mps: float,
+                       duration_s: float = PREDICTION_DURATION_S, waveforms: bool = False):
         """Predictor output for a stroke: the racket speed at the point from the swing model,
-        the ball the rest of the relative speed (m/s)."""
+        the ball the rest of the relative speed (m/s); peaks over ``duration_s`` (s) after contact."""
         racket_speed = float(self.predictor.swing_speed_mps(np.asarray(location_m)))
         ball_speed = max(relative_speed_mps - racket_speed, 0.0)
         if ball_speed == 0.0:
             racket_speed = relative_speed_mps
         return self.predictor.predict(ball_speed_in_mps=ball_speed, racket_speed_mps=racket_speed,
-                                      location_m=location_m, support=self.support, waveforms=False)
+                                      location_m=location_m, support=self.support, duration_s=duration_s,
+                                      waveforms=waveforms)
 
     def _predict_at(self, location_m: float, relative_speed_mps: float) -> dict:
         """The record's prediction at (location m, relative speed m/s), see ``_prediction_at``."""
-        prediction = self._prediction_at(location_m, relative_speed_mps)
-        record = prediction.to_dict()
-        record.pop('inputs', None)
-        record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
-        record['racket_speed_mps'] = prediction.racket_speed_mps
-        record['racket_speed_source'] = 'swing_model'
-        return record
+        return _prediction_record(self._prediction_at(location_m, relative_speed_mps))
 
     def _predict_with_sigma(self, estimate) -> tuple:
         """Prediction at the estimate and 1-sigma of its scalars, propagated linearly
-        from the estimate's (location, speed) covariance by central differences."""
+        from the estimate's (location, speed) covariance by central differences. The four
+        perturbed predictions search their peaks only up to ``_peak_horizon_s`` of the central one."""
         x, v = float(estimate.location_m), float(estimate.relative_speed_mps)
-        centre = self._predict_at(x, v)
+        central = self._prediction_at(x, v, waveforms=True)
+        centre = _prediction_record(central)
         cov = np.asarray(estimate.covariance, dtype=float)[:2, :2]
         if not np.all(np.isfinite(cov)):
             return centre, None
@@ -342,8 +378,11 @@ class ImpactPipeline:
         racket = self.objects['racket']
         lo, hi = 0.0 + steps[0], racket.length_m - steps[0]
         xc = min(max(x, lo), hi)
-        plus_x, minus_x = self._prediction_at(xc + steps[0], v), self._prediction_at(xc - steps[0], v)
-        plus_v, minus_v = self._prediction_at(xc, v + steps[1]), self._prediction_at(xc, max(v - steps[1], 0.1))
+        horizon = _peak_horizon_s(central)
+        plus_x, minus_x = (self._prediction_at(xc + steps[0], v, horizon),
+                           self._prediction_at(xc - steps[0], v, horizon))
+        plus_v, minus_v = (self._prediction_at(xc, v + steps[1], horizon),
+                           self._prediction_at(xc, max(v - steps[1], 0.1), horizon))
         sigma = {}
         for key in SIGMA_KEYS:
             try:

@@ -150,6 +150,22 @@ def test_prediction_sigma_matches_monte_carlo_over_the_estimate_covariance(pipel
     assert checked == 5
 
 
+def test_prediction_sigma_peak_search_horizon_changes_nothing(pipeline, monkeypatch):
+    """The perturbed predictions search their peaks only up to the central prediction's last
+    rival lobe: the same sigma as searching the whole duration, across the face and where two
+    wrist lobes nearly tie (about 0.524 m)."""
+    import racket_impact_ros.pipeline as pipeline_module
+    from racket_impact_ros.signal.inverse import Estimate
+    cov = np.diag([0.012 ** 2, 1.5 ** 2, 1e-8])
+    points = [(x, v) for x in (0.40, 0.47, 0.5236, 0.525, 0.56, 0.62) for v in (25.0, 33.25, 40.0)]
+    short = [pipeline._predict_with_sigma(Estimate(x, 0.012, v, 1.5, 0.0, 1e-4, {}, cov, True, 1, 'test'))[1]
+             for x, v in points]
+    monkeypatch.setattr(pipeline_module, '_peak_horizon_s', lambda prediction: prediction.duration_s)
+    whole = [pipeline._predict_with_sigma(Estimate(x, 0.012, v, 1.5, 0.0, 1e-4, {}, cov, True, 1, 'test'))[1]
+             for x, v in points]
+    assert short == whole
+
+
 def test_an_early_window_too_short_for_a_slow_sensor_is_not_estimated(live, pipeline):
     """At 1 kHz the low-pass edge reaches further (1.5 / 450 Hz): the early window, sized for
     full-band sensors, ends before that sensor's horizon, so no early estimate is made."""
@@ -161,3 +177,16 @@ def test_an_early_window_too_short_for_a_slow_sensor_is_not_estimated(live, pipe
     slow = dataclasses.replace(early, windows={s: dataclasses.replace(w, sample_rate_hz=1000.0)
                                                for s, w in early.windows.items()})
     assert pipeline.estimate_window(slow) is None
+
+
+def test_published_predicted_waveforms_are_the_model_at_each_sensor_times(live, pipeline):
+    """process() evaluates the forward model once over all sensors' times: per sensor the
+    predicted waveform is the model at that sensor's own sample times (shifted by the estimate)."""
+    whole = next(w for kind, w in live if kind == 'whole')
+    result = pipeline.process(whole)
+    estimate = result.event['estimate']
+    assert estimate['location_m'] is not None
+    for sensor, wave in result.waveforms.items():
+        alone = pipeline.predictor.waveforms(estimate['location_m'], estimate['relative_speed_mps'],
+                                             wave['t_s'] - estimate['onset_shift_s'])[sensor]
+        np.testing.assert_array_equal(wave['predicted'], alone)
