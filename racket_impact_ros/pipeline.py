@@ -8,7 +8,7 @@ schema ``racket_impact/event`` v1) + aligned predicted/measured waveforms.
 Two stages, so that a live consumer can start the costly part early: the
 inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window`)
 read only the samples up to the estimator's ``input_post_s_at(rate)`` after the
-onset (23.6 ms at 20 kHz), and can run on the detector's early window while the
+onset (22.1 ms at 20 kHz), and can run on the detector's early window while the
 rest of the window is still being recorded; :meth:`ImpactPipeline.process` then finishes the record
 from the whole window, reusing that stage only when its input samples are
 exactly the whole window's (otherwise it estimates again), so both routes

@@ -126,8 +126,9 @@ Method (and why)
    set: 13 mm / 10 % RMS with 30 ms, 11 mm / 6 % with 15 ms.)
    Samples later than ``input_post_s_at(fs)`` = ``window_post_s`` + the
    low-pass filter's edge (1.5 / f_c, f_c = min(``lowpass_hz``, 0.45 fs)) +
-   one sample period + ``input_margin_s`` (default 2 ms) are cut off before
-   anything else: 23.6 ms after the onset at 20 kHz, 30.7 ms at 500 Hz. An
+   one sample period + ``input_margin_s`` (default 0.5 ms, slack for stamp
+   jitter; 2 ms gave the same estimates within 1e-8 m) are cut off before
+   anything else: 22.1 ms after the onset at 20 kHz, 29.2 ms at 500 Hz. An
    estimate reads nothing past that time and can start as soon as the data
    reach it (the live node does, while the detector's longer window is still
    filling).
@@ -502,7 +503,7 @@ class ImpactEstimator:
                  rigid_forward: Any = 'auto', modal_scale_prior_sigma: Optional[Mapping[str, float]] = None,
                  xtol: float = 1e-5, ftol: float = 1e-6, contact_time_prior_sigma: float = 0.08,
                  consistency_check: bool = True, consistency_max_iter: int = 10, chi2_tol: float = 0.01,
-                 first_pass_max_iter: int = 8, input_margin_s: float = 0.002,
+                 first_pass_max_iter: int = 8, input_margin_s: float = 0.0005,
                  cache_key: Any = None, cache: Optional[bool] = None, cache_dir: Optional[os.PathLike] = None):
         lo, hi = (float(b) for b in bounds_location_m)
         vlo, vhi = (float(b) for b in bounds_speed_mps)
