@@ -32,6 +32,7 @@ import threading
 from multiprocessing.reduction import ForkingPickler
 from typing import Callable, Optional
 
+from racket_impact_ros.gc_freeze import freeze_startup_objects
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.signal.detect import DetectorConfig
 
@@ -52,11 +53,16 @@ def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, sup
     """The child: the pipeline (the surrogate comes from the disk cache), 'ready', then one
     reply per request until the pipe closes (the parent is gone) or a None request arrives.
 
+    The objects alive once the pipeline is built are frozen out of the garbage collector's
+    passes (``racket_impact_ros.gc_freeze``: a full pass would otherwise cost ~21 ms inside
+    an impact's estimate now and then).
+
     Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
     stopped by its parent's shutdown (which first finishes the impacts still pending)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     pipeline = ImpactPipeline(presets, detector_config, support=support)
     stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
+    freeze_startup_objects()
     reply = ('ready', None)
     while True:
         try:

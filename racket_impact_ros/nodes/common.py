@@ -20,6 +20,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from racket_impact_ros.config import ConfigError
+from racket_impact_ros.gc_freeze import freeze_startup_objects
 
 
 class ParameterChoices:
@@ -120,7 +121,8 @@ def run_node(factory: Callable[[], Node], args=None, use_events_executor: bool =
     SIGINT and SIGTERM end the spin loop between callbacks (never in the
     middle of one), then ``node.close()`` (if any) runs: pending work is
     flushed and files are closed. Parameter and config errors at start print
-    one line and return 2.
+    one line and return 2. Once started, the objects alive are frozen out of the
+    garbage collector's passes (``racket_impact_ros.gc_freeze``).
     """
     stop = {'requested': False}
 
@@ -142,6 +144,7 @@ def run_node(factory: Callable[[], Node], args=None, use_events_executor: bool =
 
             executor = SingleThreadedExecutor()
         executor.add_node(node)
+        freeze_startup_objects()
         while rclpy.ok() and not stop['requested'] and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
