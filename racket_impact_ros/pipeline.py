@@ -28,7 +28,7 @@ import numpy as np
 
 from racket_impact_ros import config
 from racket_impact_ros.model.bending_wave import WaveTravel
-from racket_impact_ros.model.predictor import Predictor
+from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
 from racket_impact_ros.signal.detect import DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, stream_blocks
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
@@ -41,15 +41,13 @@ MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
 #: Early windows reach this far (s) past the estimator's input horizon (float-rounding room).
 EARLY_WINDOW_MARGIN_S = 0.001
-#: Prediction scalars whose uncertainty is propagated from the estimate.
-#: duration (s) over which the record's predicted peaks are searched (Predictor.predict's default)
-PREDICTION_DURATION_S = 0.1
 #: the perturbed predictions of prediction_sigma search their peaks up to the last lobe of the
 #: central prediction reaching this fraction of its peak (a step of half a sigma cannot double a
 #: lobe), times PEAK_HORIZON_FACTOR plus PEAK_HORIZON_MARGIN_S (s); see _peak_horizon_s
 PEAK_RIVAL_FRACTION = 0.5
 PEAK_HORIZON_FACTOR = 1.25
 PEAK_HORIZON_MARGIN_S = 0.003
+#: Prediction scalars whose uncertainty is propagated from the estimate.
 SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
               'reduced_mass_kg', 'grip_peak_accel_mps2', 'wrist_peak_accel_mps2', 'elbow_peak_accel_mps2')
 
@@ -348,7 +346,7 @@ class ImpactPipeline:
         return out
 
     def _prediction_at(self, location_m: float, relative_speed_mps: float,
-                       duration_s: float = PREDICTION_DURATION_S, waveforms: bool = False):
+                       duration_s: float = DEFAULT_DURATION_S, waveforms: bool = False):
         """Predictor output for a stroke: the racket speed at the point from the swing model,
         the ball the rest of the relative speed (m/s); peaks over ``duration_s`` (s) after contact."""
         racket_speed = float(self.predictor.swing_speed_mps(np.asarray(location_m)))

@@ -72,11 +72,14 @@ class WaveTravel:
         """Highest frequency the sampled sensor passes (Hz)."""
         return min(self.bandwidth_hz, NYQUIST_FRACTION * sample_rate_hz)
 
+    def front_speed_mps(self, sample_rate_hz: float) -> float:
+        """Group velocity (m/s) of the fastest front the sampled sensor passes."""
+        return group_velocity_mps(self.coefficient_m2ps, self.front_frequency_hz(sample_rate_hz))
+
     def delay_s(self, sample_rate_hz: float) -> float:
         """Front arrival after contact (s) at the sensor sampled at ``sample_rate_hz``."""
-        return self.distance_m / group_velocity_mps(self.coefficient_m2ps, self.front_frequency_hz(sample_rate_hz))
+        return self.distance_m / self.front_speed_mps(sample_rate_hz)
 
     def sigma_s(self, sample_rate_hz: float) -> float:
         """Standard deviation (s) of the delay for impacts spread uniformly over +-spread_m."""
-        speed = group_velocity_mps(self.coefficient_m2ps, self.front_frequency_hz(sample_rate_hz))
-        return self.spread_m / math.sqrt(3.0) / speed
+        return self.spread_m / math.sqrt(3.0) / self.front_speed_mps(sample_rate_hz)

@@ -35,6 +35,8 @@ from racket_impact_ros.model.tissue import TissueSDOF
 
 SENSORS = ('grip', 'wrist', 'elbow')
 SUPPORTS = ('free', 'hand')
+#: Length (s) of the predicted waveforms, and of the peak search, unless asked otherwise.
+DEFAULT_DURATION_S = 0.1
 
 
 @dataclass
@@ -300,7 +302,7 @@ class Predictor:
         return self._numerical(round(m_r, 12), round(float(ball_speed_in_mps), 9), round(float(racket_speed_mps), 9))
 
     def predict(self, ball_speed_in_mps: float, racket_speed_mps: float, location_m: float,
-                support: str = 'free', sample_rate_hz: float = 20000.0, duration_s: float = 0.1,
+                support: str = 'free', sample_rate_hz: float = 20000.0, duration_s: float = DEFAULT_DURATION_S,
                 waveforms: bool = True, numerical: bool = False, onset: str = 'duhamel') -> Prediction:
         """Predict one impact.
 

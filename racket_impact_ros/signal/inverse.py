@@ -427,7 +427,7 @@ def _sample_rate_hz(fs_given: Any, times_s: np.ndarray) -> float:
     ``times_s`` (s); NaN when neither gives one."""
     if _valid_rate(fs_given):
         return float(fs_given)
-    steps = np.diff(times_s)
+    steps = np.diff(times_s[np.isfinite(times_s)])
     dt = float(np.median(steps)) if steps.size else math.nan
     return 1.0 / dt if dt > 0 else math.nan
 
@@ -1230,7 +1230,7 @@ class ImpactEstimator:
         those later than ``input_post_s_at(fs_hz)``; ``fs_hz`` None or invalid: the median
         spacing of the finite times decides (non-finite times are kept: they are flagged)."""
         t = np.asarray(times_s, dtype=float)
-        return ~(t > self.input_post_s_at(_sample_rate_hz(fs_hz, t[np.isfinite(t)])))
+        return ~(t > self.input_post_s_at(_sample_rate_hz(fs_hz, t)))
 
     def _initial_sigma(self, p: _Prep) -> float:
         noise = p.noise if math.isfinite(p.noise) else 0.0
