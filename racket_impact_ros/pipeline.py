@@ -6,10 +6,11 @@ when the simulator's ground truth is known) -> event record (JSON-ready dict,
 schema ``racket_impact/event`` v1) + aligned predicted/measured waveforms.
 
 Two stages, so that a live consumer can start the costly part early: the
-inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window`)
-read only the samples up to the estimator's ``input_post_s_at(rate)`` after the
-onset (22.1 ms at 20 kHz), and can run on the detector's early window while the
-rest of the window is still being recorded; :meth:`ImpactPipeline.process` then finishes the record
+inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window`,
+with the prediction at the truth when its record is known by then) read only the
+estimator's sensors up to its ``input_post_s_at(rate)`` after the onset (22.1 ms at
+20 kHz), and can run on the detector's early window (of those sensors only, so a
+lagging elbow stream does not hold it back) while the rest of the window is still being recorded; :meth:`ImpactPipeline.process` then finishes the record
 from the whole window, reusing that stage only when its input samples are
 exactly the whole window's (otherwise it estimates again), so both routes
 give the same record.
@@ -85,8 +86,10 @@ class WindowEstimate:
 
     estimate: the inverse estimate, its own flags only; prediction / prediction_sigma:
     the predictor at the estimate and the propagated 1-sigma (None when the estimate is
-    unusable); inputs: the samples it read, per sensor (times s after the onset,
-    shock-axis m/s^2, rate Hz); elapsed_s: wall time of the stage (s).
+    unusable); inputs: the samples it read, per sensor the estimator fits (times s after
+    the onset, shock-axis m/s^2, rate Hz); elapsed_s: wall time of the stage (s);
+    truth / prediction_at_truth: the truth record known when the stage ran and the
+    predictor at it (None: none was known).
     """
 
     estimate: Estimate
@@ -94,6 +97,8 @@ class WindowEstimate:
     prediction_sigma: Optional[dict]
     inputs: Dict[str, tuple]
     elapsed_s: float
+    truth: Optional[dict] = None
+    prediction_at_truth: Optional[dict] = None
 
     def read_the_same(self, inputs: Dict[str, tuple]) -> bool:
         """Whether ``inputs`` (same layout) hold exactly the samples this stage read."""
@@ -202,36 +207,41 @@ class ImpactPipeline:
                                    racket.face_centre_from_grip_end_m + racket.face_half_length_m + 0.01)))
         early_post_s = self.estimator.input_post_s_at(self.estimator.full_band_rate_hz) + EARLY_WINDOW_MARGIN_S
         if early_windows and early_post_s < self.detector_config.post_trigger_s:
-            self.detector_config = dataclasses.replace(self.detector_config, early_post_s=early_post_s)
+            self.detector_config = dataclasses.replace(self.detector_config, early_post_s=early_post_s,
+                                                       early_sensors=tuple(self.estimator.sensors))
 
     def new_detector(self) -> ImpactDetector:
         """A fresh streaming detector with this pipeline's settings."""
         return ImpactDetector(self.detector_config)
 
-    def estimate_window(self, window) -> Optional[WindowEstimate]:
+    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
         """The estimate stage: inverse estimate and prediction at it, from the samples up to
         ``estimator.input_post_s_at(rate)`` after the onset of ``window`` (an ImpactWindow or
-        the detector's EarlyWindow). None for an early window that ends before a (slow)
-        sensor's horizon: its estimate would not be the whole window's."""
+        the detector's EarlyWindow), and the prediction at ``truth`` when its record is known
+        already. None for an early window that ends before a (slow) sensor's horizon: its
+        estimate would not be the whole window's."""
         measured, times, rates = self._measured(window)
         if isinstance(window, EarlyWindow):
             reach = self.detector_config.early_post_s
             if any(self.estimator.input_post_s_at(rate) > reach for rate in rates.values()):
                 return None
-        return self._estimate_stage(self._estimate_inputs(measured, times, rates))
+        return self._estimate_stage(self._estimate_inputs(measured, times, rates), truth)
 
-    def _estimate_stage(self, inputs: Dict[str, tuple]) -> WindowEstimate:
-        """The estimate stage on the samples ``_estimate_inputs`` selected."""
+    def _estimate_stage(self, inputs: Dict[str, tuple], truth: Optional[dict] = None) -> WindowEstimate:
+        """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``)."""
         started = time.perf_counter()
         estimate = self.estimator.estimate({s: i[0] for s, i in inputs.items()}, {s: i[1] for s, i in inputs.items()},
                                            {s: i[2] for s, i in inputs.items()})
         prediction, sigma = self._predict_with_sigma(estimate) if estimate.ok else (None, None)
-        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started)
+        at_truth = self._predict_at_truth(truth) if truth is not None else None
+        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth)
 
     def _estimate_inputs(self, measured, times, rates) -> Dict[str, tuple]:
-        """Per sensor (times s, shock-axis m/s^2, rate Hz) of the samples the estimator reads."""
+        """Per sensor the estimator fits, (times s, shock-axis m/s^2, rate Hz) of the samples it reads."""
         out = {}
         for sensor in measured:
+            if sensor not in self.estimator.sensors:
+                continue
             keep = self.estimator.input_mask(times[sensor], rates[sensor])
             out[sensor] = (times[sensor][keep], measured[sensor][keep], rates[sensor])
         return out
@@ -251,7 +261,7 @@ class ImpactPipeline:
             flags.append('low_sample_rate')
         inputs = self._estimate_inputs(measured, times, rates)
         if early is None or not early.read_the_same(inputs):
-            early = self._estimate_stage(inputs)
+            early = self._estimate_stage(inputs, truth)
         else:
             started -= early.elapsed_s   # processing_time_s: both stages
         estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))
@@ -288,7 +298,8 @@ class ImpactPipeline:
         event['waveform_stamps_ns'] = {sensor: int(window.onset_ns + round(float(w['t_s'][0]) * 1e9))
                                        for sensor, w in waveforms.items() if len(w['t_s'])}
         if truth is not None:
-            event['prediction_at_truth'] = self._predict_at_truth(truth)
+            event['prediction_at_truth'] = early.prediction_at_truth if early.truth == truth \
+                else self._predict_at_truth(truth)
         event['processing_time_s'] = time.perf_counter() - started
         return ImpactResult(event=event, waveforms=waveforms)
 

@@ -123,9 +123,9 @@ class PipelineProcess:
         """The child's process id (None when there is no child)."""
         return self._process.pid if self._process is not None else None
 
-    def estimate_window(self, window) -> Optional[WindowEstimate]:
+    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
         """:meth:`ImpactPipeline.estimate_window`, in the child."""
-        return self._call('estimate_window', self.fallback.estimate_window, window)
+        return self._call('estimate_window', self.fallback.estimate_window, window, truth)
 
     def process(self, window, truth: Optional[dict] = None, early: Optional[WindowEstimate] = None) -> ImpactResult:
         """:meth:`ImpactPipeline.process`, in the child."""

@@ -42,7 +42,8 @@ class WindowWorker:
     sends it; on_error(exc) is told about a window whose processing raised
     (the window is dropped, the worker goes on). truth_wait_s (s): longest
     hold of a window for its truth record while ``expect_truth`` is set.
-    prepare(early_window) -> any: work done on an early window; its result
+    prepare(early_window[, truth]) -> any: work done on an early window (with its truth
+    record when that has arrived by then, as the pipeline's estimate stage takes it); its result
     is passed as process(window, truth, prepared) for the whole window of
     the same onset (None: nothing prepared; a failing prepare is counted in
     ``prepare_errors``; either way the whole window is processed without it).
@@ -161,8 +162,10 @@ class WindowWorker:
             self._handle(submitted, window, truth)
 
     def _run_prepare(self, window: EarlyWindow) -> None:
+        with self._truth_lock:
+            truth = self._truth.match(window.onset_ns)
         try:
-            prepared = self._prepare(window)
+            prepared = self._prepare(window) if truth is None else self._prepare(window, truth)
         except Exception:  # noqa: BLE001 - the whole window is processed without it
             self.prepare_errors += 1
             return

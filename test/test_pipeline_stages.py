@@ -47,7 +47,8 @@ def test_the_early_window_comes_first_and_is_the_start_of_the_whole_window(live,
             continue
         earlier = [w for k, w in live[:position] if k == 'early' and w.onset_ns == whole.onset_ns]
         assert len(earlier) == 1
-        for sensor in whole.windows:
+        assert set(earlier[0].windows) == set(est.sensors) < set(whole.windows)   # the estimator's sensors only
+        for sensor in earlier[0].windows:
             t_whole, a_whole = _z(whole, sensor)
             t_early, a_early = _z(earlier[0], sensor)
             prefix = t_whole <= early_post + 1e-9
@@ -55,6 +56,48 @@ def test_the_early_window_comes_first_and_is_the_start_of_the_whole_window(live,
             np.testing.assert_array_equal(t_early, t_whole[prefix])
             np.testing.assert_array_equal(a_early, a_whole[prefix])
     assert len([w for k, w in live if k == 'early']) == len(wholes)
+
+
+def test_a_lagging_sensor_the_estimator_does_not_read_holds_back_only_the_whole_window(session, pipeline):
+    """The elbow's blocks arrive 40 ms late (a slower link): each early window still comes out
+    with the block that brings grip and wrist to its end, before the elbow's data get there."""
+    lag_ns = 40_000_000
+    blocks = list(stream_blocks(session.streams, 0.01))
+    arrival = [b.stamp_ns + int(b.t_offset_s[-1] * 1e9) + (lag_ns if b.sensor == 'elbow' else 0) for b in blocks]
+    detector = pipeline.new_detector()
+    reach = int(round(pipeline.detector_config.early_post_s * 1e9))
+    pushed = {}
+    early = []
+    for i in np.argsort(arrival, kind='stable'):
+        block = blocks[i]
+        detector.push(block)
+        pushed[block.sensor] = block.stamp_ns + int(block.t_offset_s[-1] * 1e9)
+        detector.poll()
+        for e in detector.take_early():
+            early.append(e)
+            assert pushed['elbow'] < e.onset_ns + reach        # the elbow had not got there ...
+            assert min(pushed['grip'], pushed['wrist']) >= e.onset_ns + reach - 50_000   # ... the others had
+    assert len(early) == len(session.truth)
+
+
+def test_the_prediction_at_the_truth_is_made_in_the_early_stage_when_the_truth_is_known(live, pipeline,
+                                                                                         session, monkeypatch):
+    first_early = next(w for k, w in live if k == 'early')
+    whole = next(w for k, w in live if k == 'whole' and w.onset_ns == first_early.onset_ns)
+    truth = min(session.truth, key=lambda r: abs(r['impact_time_ns'] - whole.onset_ns))
+    calls = []
+    real = pipeline._predict_at_truth
+    monkeypatch.setattr(pipeline, '_predict_at_truth', lambda t: calls.append(t) or real(t))
+    early = pipeline.estimate_window(first_early, truth)
+    assert calls == [truth]
+    staged = pipeline.process(whole, truth, early)
+    assert len(calls) == 1                      # not made again at the end
+    other = dict(truth, location_from_grip_end_m=truth['location_from_grip_end_m'] - 0.02)
+    moved = pipeline.process(whole, other, early)
+    assert len(calls) == 2                      # another truth record: made for it
+    alone = pipeline.process(whole, truth)
+    assert staged.event['prediction_at_truth'] == alone.event['prediction_at_truth'] is not None
+    assert moved.event['prediction_at_truth'] != staged.event['prediction_at_truth']
 
 
 def test_no_early_windows_unless_asked(session):

@@ -139,6 +139,23 @@ def test_early_windows_are_prepared_and_handed_to_their_whole_window():
     assert worker.prepared_used == 1 and worker.prepare_errors == 1
 
 
+def test_an_early_window_is_prepared_with_its_truth_when_that_came_first():
+    seen = []
+
+    def prepare(early, *truth):
+        seen.append((early.onset_ns, truth))
+        return 'prepared'
+
+    from racket_impact_ros.signal.detect import EarlyWindow
+    worker = WindowWorker(lambda win, truth, prepared=None: (win.onset_ns, truth, prepared), lambda r: None,
+                          truth_wait_s=0.0, prepare=prepare)
+    assert worker.add_truth(TRUTH)                        # impact_time_ns 0
+    worker.submit_early([EarlyWindow(0, {}), EarlyWindow(10**10, {})])
+    assert wait_until(lambda: len(seen) == 2)
+    assert worker.close()
+    assert seen == [(0, (TRUTH,)), (10**10, ())]          # no truth for the second: prepared without
+
+
 def test_early_windows_are_ignored_without_a_prepare_step():
     rec = Recorder()
     from racket_impact_ros.signal.detect import EarlyWindow

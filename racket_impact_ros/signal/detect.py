@@ -154,6 +154,10 @@ class DetectorConfig:
     #: > 0: also hand out early windows, [onset - pre_trigger_s, onset + early_post_s], as soon as
     #: every sensor's data reach their end (``ImpactDetector.take_early``); 0: none
     early_post_s: float = 0.0
+    #: the sensors the early windows hold and wait for (those the early consumer reads, e.g. the
+    #: estimator's); empty: every sensor. A lagging or absent sensor outside them holds back only
+    #: the whole window, not the early one.
+    early_sensors: Tuple[str, ...] = ()
     #: bending-wave front travel from the impact to the primary sensor: the kink fit's onset
     #: (the front's arrival) is moved back by its delay to the contact start; None: no correction
     primary_wave: Optional[WaveTravel] = None
@@ -188,6 +192,10 @@ class DetectorConfig:
         for s in self.fallback:
             if s not in self.sensors or s == self.primary:
                 raise ValueError(f'DetectorConfig.fallback entries must be sensors other than the primary, got {s!r}')
+        self.early_sensors = tuple(self.early_sensors)
+        if any(s not in self.sensors for s in self.early_sensors):
+            raise ValueError(f'DetectorConfig.early_sensors must name sensors of {self.sensors}, '
+                             f'got {self.early_sensors!r}')
         need = self.pre_trigger_s + self.post_trigger_s + self.max_wait_s + 0.1
         if self.buffer_s < need:
             raise ValueError(f'DetectorConfig.buffer_s must be >= pre + post + max_wait + 0.1 = {need:.3f} s, '
@@ -244,7 +252,7 @@ class ImpactWindow:
 @dataclass
 class EarlyWindow:
     """The first part of an impact's windows, [onset - pre_trigger_s, onset + early_post_s] on
-    every sensor, handed out before the whole window has closed (no impact id yet: the
+    the early sensors (``DetectorConfig.early_sensors``, default every sensor), handed out before the whole window has closed (no impact id yet: the
     ImpactWindow emitted later has the same ``onset_ns``). Lets a consumer start work that
     reads only this part (the inverse estimate) while the rest of the window is recorded."""
 
@@ -812,17 +820,20 @@ class ImpactDetector:
         return est
 
     def _cut_early(self, cand: _Candidate, onset: int, t0: int, t1: int) -> None:
-        """Cut the early windows once every sensor's committed data reach onset + early_post_s,
-        unless the whole window is complete by now anyway."""
+        """Cut the early windows of the early sensors (``early_sensors``, default all) once
+        their committed data reach onset + early_post_s, unless the whole window is complete
+        by now anyway."""
         te = onset + self._early
-        lasts = [b.last_ns for b in self.buffers.values()]
-        if cand.windows or any(last is None or last < te for last in lasts):
+        chosen = self.cfg.early_sensors
+        names = [s for s in self.buffers if not chosen or s in chosen]
+        lasts = [self.buffers[s].last_ns for s in names]
+        if cand.windows or not names or any(last is None or last < te for last in lasts):
             return
         cand.early_done = True
-        if all(last >= t1 for last in lasts):
+        if all(b.last_ns is not None and b.last_ns >= t1 for b in self.buffers.values()):
             return
-        self._early_ready.append(EarlyWindow(int(onset), {s: self._cut(b, s, onset, t0, te)
-                                                          for s, b in self.buffers.items()}))
+        self._early_ready.append(EarlyWindow(int(onset), {s: self._cut(self.buffers[s], s, onset, t0, te)
+                                                          for s in names}))
 
     def _cut(self, b: SensorBuffer, s: str, onset: int, t0: int, t1: int) -> SensorWindow:
         t, a, f = b.window(t0, t1)
