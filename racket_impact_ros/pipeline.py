@@ -40,8 +40,9 @@ EVENT_VERSION = 1
 #: Sample rate below which the contact (~4-5 ms) is not resolved for prediction.
 MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
-#: Early windows reach this far (s) past the estimator's input horizon (float-rounding room).
-EARLY_WINDOW_MARGIN_S = 0.001
+#: Early windows reach this far (s) past the estimator's input horizon (float-rounding room: two
+#: samples at 20 kHz; a window that falls short anyway is estimated again from the whole window).
+EARLY_WINDOW_MARGIN_S = 0.0001
 #: the perturbed predictions of prediction_sigma search their peaks up to the last lobe of the
 #: central prediction reaching this fraction of its peak (a step of half a sigma cannot double a
 #: lobe), times PEAK_HORIZON_FACTOR plus PEAK_HORIZON_MARGIN_S (s); see _peak_horizon_s

@@ -64,7 +64,7 @@ class ImpactPredictor(Node):
                          hi=10.0, read_only=True),
         )
         early = d('early_estimate', True, 'Start the inverse estimate once the data reach its input horizon '
-                  '(about 23 ms after the onset), while the post-trigger window is still filling.', read_only=True)
+                  '(about 22.5 ms after the onset), while the post-trigger window is still filling.', read_only=True)
         self.pipeline = ImpactPipeline(presets, detector, support=support, early_windows=early)
         self.child = None
         if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
