@@ -589,6 +589,8 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
         if monitor_sensors:
             sensors[s]['monitor_samples'] = int(sum(b[2] for b in mon.blocks[s]))
     res['sensors'] = sensors
+    processing = mon.diag.get('impact_predictor: processing', {})
+    res['early_estimates'] = {k: processing.get(k) for k in ('early_estimates_used', 'early_estimate_errors')}
     res['diag_series'] = [(round(t - started, 2), n, d) for t, n, d in mon.diag_series]
     res['diag_lag'] = [(round(t - started, 2), s) for t, s in mon.diag_times]
     res['events_at'] = [round(e[0] - started, 2) for e in mon.events]
@@ -707,6 +709,8 @@ def _live_rows(r: dict) -> list:
             ['event latency after window close, median / p90 / p99 / max (ms)',
              f"{fmt(lat.get('median'), '.1f')} / {fmt(lat.get('p90'), '.1f')} / {fmt(lat.get('p99'), '.1f')} / "
              f"{fmt(lat.get('max'), '.1f')} (n={lat.get('n')})", 'p99 <= 20'],
+            ['early estimates used / failed (/diagnostics; the others were estimated when the window closed)',
+             ' / '.join(str(v) for v in (r.get('early_estimates') or {}).values()) or '--', ''],
             ['pipeline per event, both stages (processing_time_s), median / p99 / max (ms)',
              f"{fmt(pt['median'], '.1f')} / {fmt(pt['p99'], '.1f')} / {fmt(pt['max'], '.1f')}", ''],
             ['accel_stream pacing lateness (grip), median / p99 / max (ms)',
