@@ -31,7 +31,8 @@ from racket_impact_ros import config
 from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
-from racket_impact_ros.signal.detect import DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, stream_blocks
+from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, SensorWindow,
+                                             stream_blocks)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
@@ -40,6 +41,9 @@ EVENT_VERSION = 1
 #: Sample rate below which the contact (~4-5 ms) is not resolved for prediction.
 MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
+#: The synthetic impact of ``ImpactPipeline.warm_up``: relative speed (m/s) and sample rate (Hz).
+WARM_UP_SPEED_MPS = 30.0
+WARM_UP_RATE_HZ = 20000.0
 #: Early windows reach this far (s) past the estimator's input horizon (float-rounding room: two
 #: samples at 20 kHz; a window that falls short anyway is estimated again from the whole window).
 EARLY_WINDOW_MARGIN_S = 0.0001
@@ -236,6 +240,36 @@ class ImpactPipeline:
         prediction, sigma = self._predict_with_sigma(estimate) if estimate.ok else (None, None)
         at_truth = self._predict_at_truth(truth) if truth is not None else None
         return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth)
+
+    def warm_up(self, rate_hz: float = WARM_UP_RATE_HZ) -> ImpactResult:
+        """Run both stages once on a synthetic impact and return its result: the forward
+        model's own shock-axis waveforms for a hit at the face centre at ``WARM_UP_SPEED_MPS``,
+        sampled at ``rate_hz`` over the detector's window (its early window first, when it
+        hands those out). A live node calls this before its first impact, which otherwise
+        pays the first-call costs of the interpreter and the libraries (its early stage took
+        39-54 ms in the node's child process against about 25 ms for the impacts after it)."""
+        cfg = self.detector_config
+        period_ns = 1e9 / rate_hz
+        ticks = np.arange(-np.floor(cfg.pre_trigger_s * rate_hz), np.ceil(cfg.post_trigger_s * rate_hz) + 1)
+        stamps = np.round(ticks * period_ns).astype(np.int64)
+        t = stamps * 1e-9
+        model = self.predictor.waveforms(self.objects['racket'].face_centre_from_grip_end_m, WARM_UP_SPEED_MPS, t)
+        start, end = int(-round(cfg.pre_trigger_s * 1e9)), int(round(cfg.post_trigger_s * 1e9))
+
+        def window_of(sensor: str, keep: np.ndarray, end_ns: int) -> SensorWindow:
+            accel = np.zeros((int(keep.sum()), 3))
+            accel[:, SHOCK_AXIS] = model[sensor][keep]
+            return SensorWindow(sensor, t[keep], accel, rate_hz, [], start, end_ns)
+
+        whole = ImpactWindow(impact_id=0, onset_ns=0, onset_uncertainty_s=0.0, trigger_ns=0, score=0.0,
+                             primary_sensor=cfg.primary, flags=[],
+                             windows={s: window_of(s, np.ones(t.size, bool), end) for s in cfg.sensors if s in model})
+        early = None
+        if cfg.early_post_s > 0:
+            reach = int(round(cfg.early_post_s * 1e9))
+            early = self.estimate_window(EarlyWindow(0, {s: window_of(s, stamps <= reach, reach) for s in whole.windows
+                                                         if not cfg.early_sensors or s in cfg.early_sensors}))
+        return self.process(whole, None, early)
 
     def _estimate_inputs(self, measured, times, rates) -> Dict[str, tuple]:
         """Per sensor the estimator fits, (times s, shock-axis m/s^2, rate Hz) of the samples it reads."""

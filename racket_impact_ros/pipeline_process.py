@@ -50,8 +50,9 @@ def _encoded(reply) -> bytes:
 
 
 def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
-    """The child: the pipeline (the surrogate comes from the disk cache), 'ready', then one
-    reply per request until the pipe closes (the parent is gone) or a None request arrives.
+    """The child: the pipeline (the surrogate comes from the disk cache) run once on a
+    synthetic impact (``ImpactPipeline.warm_up``), 'ready', then one reply per request until
+    the pipe closes (the parent is gone) or a None request arrives.
 
     The objects alive once the pipeline is built are frozen out of the garbage collector's
     passes (``racket_impact_ros.gc_freeze``: a full pass would otherwise cost ~21 ms inside
@@ -61,6 +62,7 @@ def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, sup
     stopped by its parent's shutdown (which first finishes the impacts still pending)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     pipeline = ImpactPipeline(presets, detector_config, support=support)
+    pipeline.warm_up()
     stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
     freeze_startup_objects()
     reply = ('ready', None)

@@ -100,6 +100,25 @@ def test_the_prediction_at_the_truth_is_made_in_the_early_stage_when_the_truth_i
     assert moved.event['prediction_at_truth'] != staged.event['prediction_at_truth']
 
 
+def test_warm_up_runs_both_stages_once_on_the_models_own_impact(pipeline, monkeypatch):
+    """The synthetic impact goes through the early stage and the record (the early estimate
+    reused, not redone) and, being the forward model's own waveforms, is estimated at the face
+    centre and the warm-up speed."""
+    from racket_impact_ros.pipeline import WARM_UP_SPEED_MPS
+    calls = []
+    real = pipeline.estimator.estimate
+    monkeypatch.setattr(pipeline.estimator, 'estimate', lambda *a, **k: calls.append(a[0]) or real(*a, **k))
+    result = pipeline.warm_up()
+    assert len(calls) == 1
+    assert max(t[-1] for t in calls[0].values()) <= pipeline.detector_config.early_post_s + 1e-9   # the early window's
+    estimate = result.event['estimate']
+    centre = pipeline.objects['racket'].face_centre_from_grip_end_m
+    assert abs(estimate['location_m'] - centre) < 2e-3
+    assert abs(estimate['relative_speed_mps'] / WARM_UP_SPEED_MPS - 1.0) < 0.01
+    assert result.event['prediction'] is not None and result.event['prediction_sigma']
+    assert set(result.waveforms) == set(pipeline.detector_config.sensors)
+
+
 def test_no_early_windows_unless_asked(session):
     plain = ImpactPipeline()
     assert plain.detector_config.early_post_s == 0.0

@@ -70,6 +70,8 @@ class ImpactPredictor(Node):
         if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
              'interpreter, another core); false: in a thread of this node.', read_only=True):
             self.child = PipelineProcess(self.pipeline, on_failure=self._on_child_failure)
+        if not (self.child and self.child.in_child):
+            self.pipeline.warm_up()   # the child warms its own pipeline up before it is ready
         stages = self.child or self.pipeline
         self.detector = self.pipeline.new_detector()
         depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
