@@ -591,6 +591,12 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     res['sensors'] = sensors
     processing = mon.diag.get('impact_predictor: processing', {})
     res['early_estimates'] = {k: processing.get(k) for k in ('early_estimates_used', 'early_estimate_errors')}
+    res['node_timing_s'] = {k: processing.get(k) for k in ('detect_to_publish_median_s', 'detect_to_publish_p99_s',
+                                                          'detect_to_publish_max_s', 'processing_median_s',
+                                                          'processing_p99_s')}
+    # the first impact's event and report at the monitor (s after the event): a report before its event
+    # means the event reached the report node in time and the monitor late
+    res['first_report_after_event_s'] = (mon.reports[0] - mon.events[0][0]) if mon.events and mon.reports else None
     res['diag_series'] = [(round(t - started, 2), n, d) for t, n, d in mon.diag_series]
     res['diag_lag'] = [(round(t - started, 2), s) for t, s in mon.diag_times]
     res['events_at'] = [round(e[0] - started, 2) for e in mon.events]

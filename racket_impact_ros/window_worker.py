@@ -114,13 +114,15 @@ class WindowWorker:
         return not self._thread.is_alive()
 
     def timing_stats(self) -> dict:
-        """Median and p99 (s) of the submit-to-publish delay and of process() over the history."""
+        """Median and p99 (s) of the submit-to-publish delay and of process() over the history,
+        and the longest delay."""
         with self._count_lock:
             values = np.asarray(self.timings, dtype=float)
         if not len(values):
-            return {'delay_median_s': None, 'delay_p99_s': None, 'process_median_s': None, 'process_p99_s': None}
+            return {'delay_median_s': None, 'delay_p99_s': None, 'delay_max_s': None, 'process_median_s': None,
+                    'process_p99_s': None}
         med, p99 = np.median(values, axis=0), np.percentile(values, 99, axis=0)
-        return {'delay_median_s': float(med[0]), 'delay_p99_s': float(p99[0]),
+        return {'delay_median_s': float(med[0]), 'delay_p99_s': float(p99[0]), 'delay_max_s': float(values[:, 0].max()),
                 'process_median_s': float(med[1]), 'process_p99_s': float(p99[1])}
 
     def _run(self) -> None:

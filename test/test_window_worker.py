@@ -53,7 +53,7 @@ def test_windows_published_in_order_and_submit_does_not_wait_for_processing():
     assert [onset for onset, _ in rec.published] == [i * 10**9 for i in range(5)]
     assert worker.outstanding == 0
     stats = worker.timing_stats()
-    assert stats['delay_p99_s'] >= stats['process_median_s'] > 0
+    assert stats['delay_max_s'] >= stats['delay_p99_s'] >= stats['process_median_s'] > 0
     assert worker.close()
 
 

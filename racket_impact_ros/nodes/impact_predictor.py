@@ -229,7 +229,8 @@ class ImpactPredictor(Node):
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),
                                              ('detect_to_publish_median_s', timing['delay_median_s']),
-                                             ('detect_to_publish_p99_s', timing['delay_p99_s']))]
+                                             ('detect_to_publish_p99_s', timing['delay_p99_s']),
+                                             ('detect_to_publish_max_s', timing['delay_max_s']))]
         status.values += [KeyValue(key='invalid_blocks', value=str(stats['invalid_blocks'])),
                           KeyValue(key='truth_records_rejected', value=str(self.worker.truth_rejected)),
                           KeyValue(key='too_slow_to_detect', value=','.join(stats['too_slow_to_detect']))]
