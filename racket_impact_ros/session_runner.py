@@ -23,7 +23,9 @@ from racket_impact_ros.errors import UserError
 from racket_impact_ros.report import SessionStats, impact_line
 
 NODE_MODULES = {name: f'racket_impact_ros.nodes.{name}' for name in ('accel_stream', 'impact_predictor', 'shock_report')}
-STOP_TIMEOUT_S = 5.0
+#: Longest wait (s) for the nodes to end after SIGINT before they are killed (shock_report writes the
+#: session folder as it ends; 5 s was seen to run out on a loaded 2-core machine).
+STOP_TIMEOUT_S = 15.0
 #: After the source ended: stop once every event has its report and nothing arrived for this long (s) ...
 SETTLE_QUIET_S = 3.0
 #: ... or, when a report never arrives here, after this long without any event or report (s).

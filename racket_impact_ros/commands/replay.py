@@ -41,8 +41,9 @@ def run(args) -> int:
         spec.impact_params[f'{sensor}_encoding'] = encoding
         spec.report_params[f'{sensor}_encoding'] = encoding
     code = run_session(spec)
-    if incomplete and code == 0:
+    if incomplete and code != 130:
+        # said whatever else went wrong: the session's own problems do not hide the bag's
         print('racket-impact replay: the bag was replayed incompletely (message counts disagree with '
               'metadata.yaml): exit code 1', file=sys.stderr)
-        return 1
+        return max(code, 1)
     return code
