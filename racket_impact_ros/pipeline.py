@@ -10,8 +10,8 @@ inverse estimate and the prediction at it (:meth:`ImpactPipeline.estimate_window
 with the prediction at the truth when its record is known by then) read only the
 estimator's sensors up to its ``input_post_s_at(rate)`` after the onset (22.1 ms at
 20 kHz), and can run on the detector's early window (of those sensors only, so a
-lagging elbow stream does not hold it back) while the rest of the window is still being recorded; :meth:`ImpactPipeline.process` then finishes the record
-from the whole window, reusing that stage only when its input samples are
+lagging elbow stream does not hold it back) while the rest of the window is still
+being recorded; :meth:`ImpactPipeline.process` then finishes the record from the whole window, reusing that stage only when its input samples are
 exactly the whole window's (otherwise it estimates again), so both routes
 give the same record.
 
@@ -244,32 +244,22 @@ class ImpactPipeline:
     def warm_up(self, rate_hz: float = WARM_UP_RATE_HZ) -> ImpactResult:
         """Run both stages once on a synthetic impact and return its result: the forward
         model's own shock-axis waveforms for a hit at the face centre at ``WARM_UP_SPEED_MPS``,
-        sampled at ``rate_hz`` over the detector's window (its early window first, when it
-        hands those out). A live node calls this before its first impact, which otherwise
+        sampled at ``rate_hz`` over the detector's window; the estimate stage reads only its
+        input horizon of it, as of an early window. A live node calls this before its first impact, which otherwise
         pays the first-call costs of the interpreter and the libraries (its early stage took
         39-54 ms in the node's child process against about 25 ms for the impacts after it)."""
         cfg = self.detector_config
-        period_ns = 1e9 / rate_hz
-        ticks = np.arange(-np.floor(cfg.pre_trigger_s * rate_hz), np.ceil(cfg.post_trigger_s * rate_hz) + 1)
-        stamps = np.round(ticks * period_ns).astype(np.int64)
-        t = stamps * 1e-9
+        t = np.arange(-np.floor(cfg.pre_trigger_s * rate_hz), np.ceil(cfg.post_trigger_s * rate_hz) + 1) / rate_hz
         model = self.predictor.waveforms(self.objects['racket'].face_centre_from_grip_end_m, WARM_UP_SPEED_MPS, t)
-        start, end = int(-round(cfg.pre_trigger_s * 1e9)), int(round(cfg.post_trigger_s * 1e9))
-
-        def window_of(sensor: str, keep: np.ndarray, end_ns: int) -> SensorWindow:
-            accel = np.zeros((int(keep.sum()), 3))
-            accel[:, SHOCK_AXIS] = model[sensor][keep]
-            return SensorWindow(sensor, t[keep], accel, rate_hz, [], start, end_ns)
-
+        windows = {}
+        for sensor in (s for s in cfg.sensors if s in model):
+            accel = np.zeros((t.size, 3))
+            accel[:, SHOCK_AXIS] = model[sensor]
+            windows[sensor] = SensorWindow(sensor, t, accel, rate_hz, [], int(round(-cfg.pre_trigger_s * 1e9)),
+                                           int(round(cfg.post_trigger_s * 1e9)))
         whole = ImpactWindow(impact_id=0, onset_ns=0, onset_uncertainty_s=0.0, trigger_ns=0, score=0.0,
-                             primary_sensor=cfg.primary, flags=[],
-                             windows={s: window_of(s, np.ones(t.size, bool), end) for s in cfg.sensors if s in model})
-        early = None
-        if cfg.early_post_s > 0:
-            reach = int(round(cfg.early_post_s * 1e9))
-            early = self.estimate_window(EarlyWindow(0, {s: window_of(s, stamps <= reach, reach) for s in whole.windows
-                                                         if not cfg.early_sensors or s in cfg.early_sensors}))
-        return self.process(whole, None, early)
+                             primary_sensor=cfg.primary, flags=[], windows=windows)
+        return self.process(whole, None, self.estimate_window(whole))
 
     def _estimate_inputs(self, measured, times, rates) -> Dict[str, tuple]:
         """Per sensor the estimator fits, (times s, shock-axis m/s^2, rate Hz) of the samples it reads."""

@@ -252,8 +252,9 @@ class ImpactWindow:
 @dataclass
 class EarlyWindow:
     """The first part of an impact's windows, [onset - pre_trigger_s, onset + early_post_s] on
-    the early sensors (``DetectorConfig.early_sensors``, default every sensor), handed out before the whole window has closed (no impact id yet: the
-    ImpactWindow emitted later has the same ``onset_ns``). Lets a consumer start work that
+    the early sensors (``DetectorConfig.early_sensors``, default every sensor), handed out
+    before the whole window has closed (no impact id yet: the ImpactWindow emitted later has
+    the same ``onset_ns``). Lets a consumer start work that
     reads only this part (the inverse estimate) while the rest of the window is recorded."""
 
     onset_ns: int
@@ -607,6 +608,8 @@ class ImpactDetector:
         self._wait = int(round(cfg.max_wait_s * 1e9))
         self._refr = int(round(cfg.refractory_s * 1e9))
         self._early = int(round(cfg.early_post_s * 1e9))
+        #: the buffers the early windows wait for and hold
+        self._early_buffers = {s: b for s, b in self.buffers.items() if not cfg.early_sensors or s in cfg.early_sensors}
 
     # ------------------------------------------------------------------ API
     def push(self, block: SampleBlock) -> None:
@@ -824,16 +827,13 @@ class ImpactDetector:
         their committed data reach onset + early_post_s, unless the whole window is complete
         by now anyway."""
         te = onset + self._early
-        chosen = self.cfg.early_sensors
-        names = [s for s in self.buffers if not chosen or s in chosen]
-        lasts = [self.buffers[s].last_ns for s in names]
-        if cand.windows or not names or any(last is None or last < te for last in lasts):
+        early = self._early_buffers
+        if cand.windows or not early or any(b.last_ns is None or b.last_ns < te for b in early.values()):
             return
         cand.early_done = True
         if all(b.last_ns is not None and b.last_ns >= t1 for b in self.buffers.values()):
             return
-        self._early_ready.append(EarlyWindow(int(onset), {s: self._cut(self.buffers[s], s, onset, t0, te)
-                                                          for s in names}))
+        self._early_ready.append(EarlyWindow(int(onset), {s: self._cut(b, s, onset, t0, te) for s, b in early.items()}))
 
     def _cut(self, b: SensorBuffer, s: str, onset: int, t0: int, t1: int) -> SensorWindow:
         t, a, f = b.window(t0, t1)
