@@ -216,6 +216,8 @@ import numpy as np
 from scipy import interpolate, linalg, optimize
 from scipy import signal as sps
 
+from racket_impact_ros.signal.surrogate_kernel import projected_sensor_model, surrogate_bands
+
 ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
 
 SHOCK_AXIS = 2  # racket_impact_ros.streams.SHOCK_AXIS (kept local: no import cycle)
@@ -401,7 +403,6 @@ class _Prep:
     noise: float         # noise sigma after the low-pass (m/s^2), nan if unknown
     signal_rms: float    # rms of y after onset
     lag_step: int = 1
-    proj: Optional[np.ndarray] = None   # I - q q^T (lazy)
 
 
 def _cumtrapz(a: np.ndarray, dt) -> np.ndarray:
@@ -919,7 +920,7 @@ class ImpactEstimator:
             for s in self.sensors:
                 wave = _cumtrapz(out[s], self._dt) if self.domain == 'velocity' else out[s]
                 truth = np.interp(t_eval, self._tm, sps.sosfiltfilt(sos, wave))
-                model = self._model(s, t_eval, x, v, 0.0)[:, 0].sum(axis=-1)
+                model = self._model_value(s, t_eval, x, v)
                 num += float(np.sum((model - truth) ** 2))
                 den += float(np.sum(truth ** 2))
         return math.sqrt(num / den) if den > 0 else math.nan
@@ -930,7 +931,7 @@ class ImpactEstimator:
         projection, without the sensor gains) at times ``t_s`` relative to the
         detected onset; in the fit's domain (velocity, m/s, or acceleration)."""
         t = np.asarray(t_s, dtype=float)
-        return {s: self._model(s, t, location_m, relative_speed_mps, onset_shift_s, time_scale)[:, 0].sum(axis=-1)
+        return {s: self._model_value(s, t, location_m, relative_speed_mps, onset_shift_s, time_scale)
                 for s in self.sensors}
 
     def _brackets(self, x: float, v: float):
@@ -949,58 +950,28 @@ class ImpactEstimator:
         j = min(max(int(math.floor(fx)), 0), self._nf - 2)
         return i0, w, dw, j, fx - j
 
-    def _model(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
-               beta: float = 1.0):
-        """Model at times t (relative to the detected onset) and its
-        derivatives, per band: (N, 6, 2) with columns m, dm/dx, dm/dv,
-        dm/dshift, dm/dalpha, dm/dbeta and bands (rigid-body part, modal
-        part; for a sensor without the split the whole response is the first
-        band). Model times: tau = alpha * (t - shift) for the modal part (the
-        hand-held frame's modal time constants: periods and decay) and for an
-        unsplit response, beta * (t - shift) for the rigid-body pulse (its
-        duration; in the velocity domain the step height does not change)."""
+    def _bands(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
+               beta: float = 1.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Surrogate of sensor ``s`` at times t (s, relative to the detected onset) for a hit
+        at x (m) with relative speed v (m/s), per band: (N, 4 nb) with band b's columns
+        4b .. 4b+3 = its response m_b, dm_b/dx, c dw/du (so that dm_b/dv = that + m_b / v,
+        u = ln v) and dm_b/dtau (model-time derivative). Bands: rigid-body part at model time
+        tau = beta (t - shift) (its pulse duration) and modal part at alpha (t - shift) (the
+        hand-held frame's modal time constants) for a split sensor; otherwise one band, the
+        whole response at alpha (t - shift). Also returns t - shift (s) and the bands' time
+        scales. Compiled: ``surrogate_kernel.surrogate_bands``."""
         tab = self._tables[s]
-        split = s in self._split
         i0, w, dw, j, fr = self._brackets(x, v)
-        R = tab.R
-        cd = tab.cd[j:j + 2, i0:i0 + 4]                       # (2, 4, 2, R)
-        c2 = cd[0] * (1.0 - fr) + cd[1] * fr                  # (4, 2, R): coef, d coef / dx
-        c = c2[:, 0]
-        amp = (v * w)[:, None]
-        ac = c * amp
-        blk = np.zeros((4, 2 * R, 4))
-        blk[:, :R, 0] = ac
-        blk[:, :R, 1] = c2[:, 1] * amp
-        blk[:, :R, 2] = c * dw[:, None]
-        blk[:, R:, 3] = ac
-        blk = blk.reshape(8 * R, 4)
-        n = t.size
         rel = t - shift
-        nv = self._u_nodes.size
-        nb = 2 if split else 1
-        # both bands in one gather: band b's rows start at b * nt * nv
-        scales = np.array([beta, alpha]) if split else np.array([alpha])
-        tt = ((scales[:, None] * rel[None, :] - self._t0) * self._inv_dt).ravel()      # (nb * N,)
-        k = np.minimum(np.maximum(tt.astype(np.intp), 0), self._nt - 2)
-        f = (tt - k)[:, None, None]
-        rows = k * nv
-        if split:
-            rows[n:] += self._nt * nv
-        g = np.take(tab.gather_all, rows[:, None] + self._node_idx[i0], axis=0)        # (nb N, 4, 4R)
-        b = g[:, :, :2 * R] + g[:, :, 2 * R:] * f                                       # (nb N, 4, 2R)
-        res = (b.reshape(nb * n, 8 * R) @ blk).reshape(nb, n, 4)
-        out = np.zeros((n, 6, nb))
-        out[:, 0, :] = res[:, :, 0].T
-        out[:, 1, :] = res[:, :, 1].T
-        out[:, 2, :] = (res[:, :, 2] + res[:, :, 0] * (1.0 / v)).T
-        out[:, 3, :] = (res[:, :, 3] * -scales[:, None]).T
-        dtau = rel * res[:, :, 3]
-        if split:
-            out[:, 5, 0] = dtau[0]    # rigid-body band: pulse duration (beta)
-            out[:, 4, 1] = dtau[1]    # modal band: modal time scale (alpha)
-        else:
-            out[:, 4, 0] = dtau[0]
-        return out
+        scales = np.array([beta, alpha]) if s in self._split else np.array([alpha])
+        bands = surrogate_bands(tab.gather_all, tab.cd, j, fr, i0, w, dw, float(v), rel, scales, self._t0,
+                                self._inv_dt, self._nt, self._u_nodes.size)
+        return bands, rel, scales
+
+    def _model_value(self, s: str, t: np.ndarray, x: float, v: float, shift: float = 0.0,
+                     alpha: float = 1.0) -> np.ndarray:
+        """The surrogate's response of sensor ``s`` (sum of its bands) at times t (s)."""
+        return self._bands(s, t, x, v, shift, alpha)[0][:, 0::4].sum(axis=1)
 
     # ------------------------------------------------------------------ data
     def _prepare(self, name: str, times, accel, fs_given, flags: List[str]) -> Optional[_Prep]:
@@ -1336,25 +1307,14 @@ class ImpactEstimator:
 
     def _sensor_model(self, p: _Prep, theta: np.ndarray, i: int):
         """Projected model of one sensor, (N,) and its (N, n_theta) Jacobian:
-        gain * (band below the split + modal scale * band above it)."""
-        d = self._model(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4])
-        n, _, nb = d.shape
-        if p.proj is None:
-            p.proj = np.eye(n) - p.q @ p.q.T
-        d = (p.proj @ d.reshape(n, 6 * nb)).reshape(n, 6, nb)
+        gain * (band below the split + modal scale * band above it), with the
+        baseline basis projected out (``surrogate_kernel.projected_sensor_model``)."""
+        bands, rel, scales = self._bands(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4])
         ns = (theta.size - 5) // 2
-        g = math.exp(theta[5 + i])
-        jac = np.zeros((n, theta.size))
-        if nb == 2:
-            kappa = math.exp(theta[5 + ns + i])
-            comb = d[:, :, 0] + kappa * d[:, :, 1]
-            jac[:, 5 + ns + i] = g * kappa * d[:, 0, 1]
-        else:
-            comb = d[:, :, 0]
-        jac[:, :5] = g * comb[:, 1:]
-        m = g * comb[:, 0]
-        jac[:, 5 + i] = m
-        return m, jac
+        split = scales.size == 2
+        return projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]),
+                                      math.exp(theta[5 + ns + i]) if split else 1.0, p.q, theta.size, 5 + i,
+                                      5 + ns + i if split else -1)
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)

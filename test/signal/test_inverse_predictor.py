@@ -80,3 +80,42 @@ def test_make_estimator_needs_bounds_without_racket():
         make_estimator(Bare())
     est = make_estimator(Bare(), bounds_location_m=S.FACE, validate_surrogate=False)
     assert est.bounds_location_m == S.FACE
+
+
+def _sensor_prep(est, name, rng):
+    """A _Prep on the fit's sample grid with a random orthonormal 3-column baseline."""
+    from racket_impact_ros.signal.inverse import _Prep
+    t = np.arange(-0.003, 0.025, 1.0 / est.analysis_rate_hz)
+    q, _ = np.linalg.qr(np.column_stack([np.ones_like(t), t, rng.normal(size=t.size)]))
+    return _Prep(name, t, np.zeros_like(t), q, 1.0, 1.0)
+
+
+@pytest.mark.parametrize('sensor', ['grip', 'wrist'])
+def test_fit_jacobian_matches_central_differences(est, sensor):
+    """The fit's analytic Jacobian (compiled kernel) against central differences of its own
+    model value, at off-node points with every nuisance away from its prior mean; and the
+    model carries no component along the baseline it is projected off."""
+    rng = np.random.default_rng(5)
+    prep = _sensor_prep(est, sensor, rng)
+    i = est.sensors.index(sensor)
+    ns = len(est.sensors)
+    lo, hi = est.bounds_location_m
+    # steps of about one table cell (location, time): the surrogate is linear between its
+    # cells while the analytic slopes interpolate the tabulated derivatives, so differences
+    # inside one cell would see the chord, not the slope
+    steps = [4 * est._dxf, 1e-2, est._dt, 1e-3, 1e-3] + [1e-5] * (2 * ns)
+    tolerance = [2e-3, 1e-6, 2e-2, 2e-2, 2e-2] + [1e-6] * (2 * ns)
+    for _ in range(4):
+        theta = np.concatenate([[rng.uniform(lo + 0.01, hi - 0.01), rng.uniform(14.0, 45.0),
+                                 rng.uniform(-3e-4, 3e-4), rng.uniform(0.9, 1.1), rng.uniform(0.9, 1.1)],
+                                rng.normal(0.0, 0.2, 2 * ns)])
+        m, jac = est._sensor_model(prep, theta, i)
+        assert np.abs(prep.q.T @ m).max() < 1e-10 * np.abs(m).max()
+        for k, h in enumerate(steps):
+            up, down = theta.copy(), theta.copy()
+            up[k] += h
+            down[k] -= h
+            numeric = (est._sensor_model(prep, up, i)[0] - est._sensor_model(prep, down, i)[0]) / (2 * h)
+            assert np.abs(jac[:, k] - numeric).max() <= tolerance[k] * np.abs(numeric).max(), k
+        other = [k for k in range(5, 5 + 2 * ns) if k not in (5 + i, 5 + ns + i)]
+        assert not jac[:, other].any()

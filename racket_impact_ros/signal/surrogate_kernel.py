@@ -1,0 +1,119 @@
+"""Compiled inner loop of the inverse estimate: the SVD surrogate evaluated at one
+parameter point, and one sensor's projected model and Jacobian from it.
+
+A fit window holds about 70 samples per sensor and the fit evaluates the model some
+60 times per impact; in numpy each evaluation is some 40 array operations on arrays
+of a few hundred elements, so the interpreter's per-call overhead, not the
+arithmetic, set its cost (about 0.15 ms per sensor and evaluation, half of the
+estimate's time, on the live node's critical path). These kernels do the same
+arithmetic in one pass each, compiled by numba (cached on disk next to this module,
+so only the first process after an install compiles them, about 2 s). ROS-free.
+
+Layout of the surrogate (see ``ImpactEstimator._finish_tables``): ``gather`` rows are
+(band, time step k, speed node) with 4R columns [basis_k, dbasis_k, basis_k+1 -
+basis_k, dbasis_k+1 - dbasis_k] (R time-basis functions per unit speed, dbasis their
+model-time derivative); ``cd`` holds per fine location cell and speed node the basis
+coefficients and their location derivatives.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cell: int, cell_frac: float, node0: int,
+                    w: np.ndarray, dw: np.ndarray, v: float, rel: np.ndarray, scales: np.ndarray,
+                    t0: float, inv_dt: float, nt: int, nv: int) -> np.ndarray:
+    """The surrogate's bands at model times: (N, 4 nb).
+
+    cell, cell_frac: fine location cell and the position in it (0..1); node0: first of
+    the four speed nodes bracketing the speed; w, dw: their cubic Lagrange weights and
+    d/du (u = ln v); v: relative speed (m/s); rel: sample times minus the onset shift
+    (s); scales: per band its model-time scale (band b's model time is scales[b] * rel).
+    Band b's columns 4b .. 4b+3: its response m_b, dm_b/dx, c dw/du (dm_b/dv = that +
+    m_b / v) and dm_b/dtau, linear in time between the table's steps (extrapolated
+    from the first or last step outside the table)."""
+    n_cd = cd.shape[3]
+    nb = scales.size
+    n = rel.size
+    # per node and basis function: weights of the value, d/dx, d/du part (all applied to
+    # the basis) and of the model-time derivative (applied to dbasis)
+    ac = np.empty((4, n_cd))
+    acx = np.empty((4, n_cd))
+    acu = np.empty((4, n_cd))
+    for node in range(4):
+        amp = v * w[node]
+        for r in range(n_cd):
+            c = cd[cell, node0 + node, 0, r] * (1.0 - cell_frac) + cd[cell + 1, node0 + node, 0, r] * cell_frac
+            dc = cd[cell, node0 + node, 1, r] * (1.0 - cell_frac) + cd[cell + 1, node0 + node, 1, r] * cell_frac
+            ac[node, r] = c * amp
+            acx[node, r] = dc * amp
+            acu[node, r] = c * dw[node]
+    out = np.empty((n, 4 * nb))
+    for b in range(nb):
+        for i in range(n):
+            tt = (rel[i] * scales[b] - t0) * inv_dt
+            k = min(max(int(tt), 0), nt - 2)
+            f = tt - k
+            row0 = (b * nt + k) * nv + node0
+            s0 = s1 = s2 = s3 = 0.0
+            for node in range(4):
+                row = gather[row0 + node]
+                for r in range(n_cd):
+                    basis = row[r] + f * row[2 * n_cd + r]
+                    s0 += ac[node, r] * basis
+                    s1 += acx[node, r] * basis
+                    s2 += acu[node, r] * basis
+                    s3 += ac[node, r] * (row[n_cd + r] + f * row[3 * n_cd + r])
+            out[i, 4 * b] = s0
+            out[i, 4 * b + 1] = s1
+            out[i, 4 * b + 2] = s2
+            out[i, 4 * b + 3] = s3
+    return out
+
+
+@njit(cache=True, nogil=True)
+def projected_sensor_model(bands: np.ndarray, rel: np.ndarray, scales: np.ndarray, v: float, gain: float,
+                           modal_scale: float, q: np.ndarray, n_theta: int, col_gain: int,
+                           col_modal: int) -> tuple:
+    """One sensor's model and Jacobian from its ``surrogate_bands``, with the baseline
+    basis q (N, nq; orthonormal columns) projected out: (m (N,), jac (N, n_theta)).
+
+    m = gain * (rigid band + modal_scale * modal band) for a split sensor (two bands),
+    gain * band for an unsplit one. Jacobian columns: 0..4 location (m), speed (m/s),
+    onset shift (s), modal time scale alpha, pulse-duration scale beta; ``col_gain``
+    d/d ln gain; ``col_modal`` d/d ln modal_scale (split sensors only, else -1)."""
+    n = bands.shape[0]
+    split = scales.size == 2
+    y = np.zeros((n, 7))    # m, dm/dx, dm/dv, dm/dshift, dm/dalpha, dm/dbeta, modal band's m
+    for i in range(n):
+        for b in range(scales.size):
+            weight = modal_scale if b == 1 else 1.0
+            m_b = bands[i, 4 * b]
+            y[i, 0] += weight * m_b
+            y[i, 1] += weight * bands[i, 4 * b + 1]
+            y[i, 2] += weight * (bands[i, 4 * b + 2] + m_b / v)
+            y[i, 3] -= weight * scales[b] * bands[i, 4 * b + 3]
+        if split:
+            y[i, 4] = modal_scale * rel[i] * bands[i, 7]   # modal time scale: modal band
+            y[i, 5] = rel[i] * bands[i, 3]                 # pulse duration: rigid band
+            y[i, 6] = bands[i, 4]
+        else:
+            y[i, 4] = rel[i] * bands[i, 3]                 # one band: the whole response's time scale
+    for c in range(7):
+        for j in range(q.shape[1]):
+            dot = 0.0
+            for i in range(n):
+                dot += q[i, j] * y[i, c]
+            for i in range(n):
+                y[i, c] -= dot * q[i, j]
+    m = gain * y[:, 0]
+    jac = np.zeros((n, n_theta))
+    for i in range(n):
+        for c in range(5):
+            jac[i, c] = gain * y[i, c + 1]
+        jac[i, col_gain] = m[i]
+        if col_modal >= 0:
+            jac[i, col_modal] = gain * modal_scale * y[i, 6]
+    return m, jac
