@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from racket_impact_ros.model.contact import half_sine, half_sine_spectrum
+from racket_impact_ros.model.exponentials import causal_exp_outer
 
 
 def modal_acceleration(t_s: np.ndarray, peak_force_n: float, contact_time_s: float,
@@ -63,8 +64,7 @@ def modal_acceleration(t_s: np.ndarray, peak_force_n: float, contact_time_s: flo
         big_omega = np.pi / contact_time_s
         w_d = w * np.sqrt(1.0 - zeta ** 2)
         s = -zeta * w + 1j * w_d
-        tt = np.where(after, t, 0.0)[None, :]
-        est = np.exp(s * tt)  # (rows, N)
+        est = causal_exp_outer(s, t)  # (rows, N)
         # after the pulse: Z = (e^{st} + e^{s(t-T)}) Omega / (Omega^2 + s^2)
         z = est * ((1.0 + np.exp(-s * contact_time_s)) * big_omega / (big_omega ** 2 + s ** 2))
         during = after & (t <= contact_time_s)

@@ -71,6 +71,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from racket_impact_ros.model.exponentials import causal_exp_outer
+
 
 def sdof_transmissibility(frequency_hz, natural_frequency_hz: float, damping_ratio: float) -> np.ndarray:
     """Complex H(i 2 pi f) of the base-excited SDOF (absolute acceleration / base acceleration)."""
@@ -184,8 +186,7 @@ def evaluate_two_piece(t_s: np.ndarray, coeffs: np.ndarray, exponents: np.ndarra
     t = np.asarray(t_s, dtype=float)
     q = np.asarray(exponents, dtype=complex)
     after = t >= 0.0
-    tt = np.where(after, t, 0.0)
-    e = np.exp(q[:, None] * tt[None, :])
+    e = causal_exp_outer(q, t)
     d0 = np.asarray(coeffs, dtype=complex)
     d1 = np.asarray(coeffs_shifted, dtype=complex)
     late = t >= shift_s

@@ -154,7 +154,11 @@ Method (and why)
 6. **Fit**: a bounded Levenberg-Marquardt (``_bounded_lm``) over (location,
    speed, shift and the nuisances) with the analytic Jacobian of the
    surrogate (the last evaluations are kept, so the Jacobian at an accepted
-   point and the statistics at the solution cost nothing extra). The
+   point and the statistics at the solution cost nothing extra). One
+   evaluation per sensor (surrogate, Jacobian, baseline projection) is a
+   compiled kernel (``surrogate_kernel``, numba): in numpy it was some 40
+   calls on arrays of a few hundred elements, whose overhead was half the
+   estimate's time. The
    residuals are in sigma units, so the cost is a chi^2: the fit stops when a
    step lowers it by less than ``chi2_tol`` (default 0.01; a remaining
    decrease that small moves no parameter by a noticeable part of its
