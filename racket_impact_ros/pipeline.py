@@ -29,10 +29,12 @@ import numpy as np
 
 from racket_impact_ros import config
 from racket_impact_ros.model.bending_wave import WaveTravel
-from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Predictor
+from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
 from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, SensorWindow,
                                              stream_blocks)
+from racket_impact_ros.prediction_points import (SIGMA_KEYS, SigmaPoints, prediction_at, prediction_record,  # noqa: F401
+                                                 sigma_of, sigma_points, sigma_steps)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
@@ -47,15 +49,6 @@ WARM_UP_RATE_HZ = 20000.0
 #: Early windows reach this far (s) past the estimator's input horizon (float-rounding room: two
 #: samples at 20 kHz; a window that falls short anyway is estimated again from the whole window).
 EARLY_WINDOW_MARGIN_S = 0.0001
-#: the perturbed predictions of prediction_sigma search their peaks up to the last lobe of the
-#: central prediction reaching this fraction of its peak (a step of half a sigma cannot double a
-#: lobe), times PEAK_HORIZON_FACTOR plus PEAK_HORIZON_MARGIN_S (s); see _peak_horizon_s
-PEAK_RIVAL_FRACTION = 0.5
-PEAK_HORIZON_FACTOR = 1.25
-PEAK_HORIZON_MARGIN_S = 0.003
-#: Prediction scalars whose uncertainty is propagated from the estimate.
-SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
-              'reduced_mass_kg', 'grip_peak_accel_mps2', 'wrist_peak_accel_mps2', 'elbow_peak_accel_mps2')
 
 
 @dataclass(frozen=True)
@@ -159,27 +152,6 @@ class TruthIndex:
         return best
 
 
-def _prediction_record(prediction) -> dict:
-    """The event's ``prediction`` object from a Prediction (inputs dropped, speeds named)."""
-    record = prediction.to_dict()
-    record.pop('inputs', None)
-    record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
-    record['racket_speed_mps'] = prediction.racket_speed_mps
-    record['racket_speed_source'] = 'swing_model'
-    return record
-
-
-def _peak_horizon_s(prediction) -> float:
-    """How long after contact (s) a slightly perturbed prediction's peaks can lie: every lobe
-    that could become a peak (at least ``PEAK_RIVAL_FRACTION`` of the peak of ``prediction``,
-    made with waveforms, on any sensor) lies before it, with a margin; at most the
-    prediction's own duration."""
-    t = prediction.t_s
-    last = max(float(t[np.flatnonzero(np.abs(w) >= PEAK_RIVAL_FRACTION * np.max(np.abs(w)))[-1]])
-               for w in prediction.waveforms.values())
-    return min(prediction.duration_s, PEAK_HORIZON_FACTOR * last + PEAK_HORIZON_MARGIN_S)
-
-
 def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
     """Bending-wave front travel from the face centre to the grip sensor (impacts spread over the face)."""
     return WaveTravel.for_racket(racket.flexural_rigidity_nm2, racket.mass_kg, racket.length_m,
@@ -197,6 +169,9 @@ class ImpactPipeline:
         (for :meth:`estimate_window` while the window fills; live use), when that is shorter
         than the detector's post-trigger window."""
         self.presets = presets
+        #: where the estimate stage's predictions are made while the estimate finishes (a
+        #: ``prediction_helper.PredictionHelper``; None: in turn, in this process)
+        self.prediction_helper = None
         self.objects = presets.resolve()
         self.predictor = Predictor(**self.objects)
         self.support = support
@@ -233,12 +208,22 @@ class ImpactPipeline:
         return self._estimate_stage(self._estimate_inputs(measured, times, rates), truth)
 
     def _estimate_stage(self, inputs: Dict[str, tuple], truth: Optional[dict] = None) -> WindowEstimate:
-        """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``)."""
+        """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``).
+        With a ``prediction_helper``, the predictions at the estimate are made there while the
+        estimator finishes (its consistency refits) and the prediction at the truth is made here."""
         started = time.perf_counter()
+        helper = self.prediction_helper
+        submitted = []
+
+        def start_predictions(location_m: float, speed_mps: float, covariance: np.ndarray) -> None:
+            submitted.append(helper.submit(location_m, speed_mps, sigma_steps(covariance)))
+
         estimate = self.estimator.estimate({s: i[0] for s, i in inputs.items()}, {s: i[1] for s, i in inputs.items()},
-                                           {s: i[2] for s, i in inputs.items()})
-        prediction, sigma = self._predict_with_sigma(estimate) if estimate.ok else (None, None)
+                                           {s: i[2] for s, i in inputs.items()},
+                                           on_solution=start_predictions if helper is not None else None)
         at_truth = self._predict_at_truth(truth) if truth is not None else None
+        points = helper.collect() if any(submitted) else None
+        prediction, sigma = self._predict_with_sigma(estimate, points) if estimate.ok else (None, None)
         return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth)
 
     def warm_up(self, rate_hz: float = WARM_UP_RATE_HZ) -> ImpactResult:
@@ -381,52 +366,22 @@ class ImpactPipeline:
             }
         return out
 
-    def _prediction_at(self, location_m: float, relative_speed_mps: float,
-                       duration_s: float = DEFAULT_DURATION_S, waveforms: bool = False):
-        """Predictor output for a stroke: the racket speed at the point from the swing model,
-        the ball the rest of the relative speed (m/s); peaks over ``duration_s`` (s) after contact."""
-        racket_speed = float(self.predictor.swing_speed_mps(np.asarray(location_m)))
-        ball_speed = max(relative_speed_mps - racket_speed, 0.0)
-        if ball_speed == 0.0:
-            racket_speed = relative_speed_mps
-        return self.predictor.predict(ball_speed_in_mps=ball_speed, racket_speed_mps=racket_speed,
-                                      location_m=location_m, support=self.support, duration_s=duration_s,
-                                      waveforms=waveforms)
-
     def _predict_at(self, location_m: float, relative_speed_mps: float) -> dict:
-        """The record's prediction at (location m, relative speed m/s), see ``_prediction_at``."""
-        return _prediction_record(self._prediction_at(location_m, relative_speed_mps))
+        """The record's prediction at (location m, relative speed m/s), see ``prediction_points``."""
+        return prediction_record(prediction_at(self.predictor, self.support, location_m, relative_speed_mps))
 
-    def _predict_with_sigma(self, estimate) -> tuple:
-        """Prediction at the estimate and 1-sigma of its scalars, propagated linearly
-        from the estimate's (location, speed) covariance by central differences. The four
-        perturbed predictions search their peaks only up to ``_peak_horizon_s`` of the central one."""
+    def _predict_with_sigma(self, estimate: Estimate, points: Optional[SigmaPoints] = None) -> tuple:
+        """Prediction at the estimate and 1-sigma of its scalars (``prediction_points``): the
+        difference steps from the fit's statistical covariance, the sigma from the estimate's
+        covariance. points: the five predictions made already (by the prediction helper), used
+        when they were made at this estimate with these steps."""
         x, v = float(estimate.location_m), float(estimate.relative_speed_mps)
-        central = self._prediction_at(x, v, waveforms=True)
-        centre = _prediction_record(central)
-        cov = np.asarray(estimate.covariance, dtype=float)[:2, :2]
-        if not np.all(np.isfinite(cov)):
-            return centre, None
-        steps = (max(1e-3, 0.5 * float(np.sqrt(max(cov[0, 0], 0.0)))),
-                 max(0.05, 0.5 * float(np.sqrt(max(cov[1, 1], 0.0)))))
-        racket = self.objects['racket']
-        lo, hi = 0.0 + steps[0], racket.length_m - steps[0]
-        xc = min(max(x, lo), hi)
-        horizon = _peak_horizon_s(central)
-        plus_x, minus_x = (self._prediction_at(xc + steps[0], v, horizon),
-                           self._prediction_at(xc - steps[0], v, horizon))
-        plus_v, minus_v = (self._prediction_at(xc, v + steps[1], horizon),
-                           self._prediction_at(xc, max(v - steps[1], 0.1), horizon))
-        sigma = {}
-        for key in SIGMA_KEYS:
-            try:
-                jac = np.array([(plus_x.value(key) - minus_x.value(key)) / (2 * steps[0]),
-                                (plus_v.value(key) - minus_v.value(key)) / (plus_v.relative_speed_mps
-                                                                           - minus_v.relative_speed_mps)])
-            except (TypeError, AttributeError):
-                continue
-            sigma[key] = float(np.sqrt(max(jac @ cov @ jac, 0.0)))
-        return centre, sigma
+        fit_cov = estimate.statistical_covariance if estimate.statistical_covariance is not None \
+            else estimate.covariance
+        steps = sigma_steps(fit_cov)
+        if points is None or (points.location_m, points.relative_speed_mps, points.steps) != (x, v, steps):
+            points = sigma_points(self.predictor, self.support, x, v, steps)
+        return points.centre, sigma_of(points, estimate.covariance)
 
     def _predict_at_truth(self, truth: dict) -> Optional[dict]:
         """Predictor output at the true location and speeds (separates model error)."""

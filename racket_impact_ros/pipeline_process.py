@@ -28,16 +28,20 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import sys
 import threading
 from multiprocessing.reduction import ForkingPickler
 from typing import Callable, Optional
 
 from racket_impact_ros.gc_freeze import freeze_startup_objects
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
+from racket_impact_ros.prediction_helper import PredictionHelper, start_helper_process
 from racket_impact_ros.signal.detect import DetectorConfig
 
 #: Longest wait (s) for the child to end at ``close`` before it is terminated.
 CLOSE_TIMEOUT_S = 30.0
+#: Longest wait (s) for the prediction helper to end once the child has.
+HELPER_END_TIMEOUT_S = 5.0
 
 
 def _encoded(reply) -> bytes:
@@ -49,10 +53,13 @@ def _encoded(reply) -> bytes:
         return ForkingPickler.dumps(('error', RuntimeError(f'{type(exc).__name__}: {exc}')))
 
 
-def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, support: str) -> None:
-    """The child: the pipeline (the surrogate comes from the disk cache) run once on a
-    synthetic impact (``ImpactPipeline.warm_up``), 'ready', then one reply per request until
-    the pipe closes (the parent is gone) or a None request arrives.
+def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, support: str, helper_conn=None) -> None:
+    """The child: the pipeline (the surrogate comes from the disk cache) with the prediction
+    helper process at the other end of ``helper_conn`` (``prediction_helper``: the estimate
+    stage's predictions overlap the estimator's consistency refits; None: none), run once on a
+    synthetic impact
+    (``ImpactPipeline.warm_up``), 'ready', then one reply per request until the pipe closes
+    (the parent is gone) or a None request arrives.
 
     The objects alive once the pipeline is built are frozen out of the garbage collector's
     passes (``racket_impact_ros.gc_freeze``: a full pass would otherwise cost ~21 ms inside
@@ -61,24 +68,35 @@ def _child_main(conn, presets: PresetNames, detector_config: DetectorConfig, sup
     Ctrl-C in a terminal reaches the whole process group: the child ignores SIGINT and is
     stopped by its parent's shutdown (which first finishes the impacts still pending)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    pipeline = ImpactPipeline(presets, detector_config, support=support)
-    pipeline.warm_up()
-    stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
-    freeze_startup_objects()
-    reply = ('ready', None)
-    while True:
-        try:
-            conn.send_bytes(_encoded(reply))
-            request = conn.recv()
-        except (EOFError, OSError, ValueError):
-            return   # the parent is gone
-        if request is None:
-            return
-        name, args = request
-        try:
-            reply = ('ok', stages[name](*args))
-        except Exception as exc:  # noqa: BLE001 - raised again in the parent
-            reply = ('error', exc)
+    helper = PredictionHelper(helper_conn, on_failure=_report_helper_failure)
+    pipeline = ImpactPipeline(presets, detector_config, support=support)   # while the helper starts
+    pipeline.prediction_helper = helper if helper.wait_ready() else None
+    try:
+        pipeline.warm_up()
+        stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
+        freeze_startup_objects()
+        reply = ('ready', None)
+        while True:
+            try:
+                conn.send_bytes(_encoded(reply))
+                request = conn.recv()
+            except (EOFError, OSError, ValueError):
+                return   # the parent is gone
+            if request is None:
+                return
+            name, args = request
+            try:
+                reply = ('ok', stages[name](*args))
+            except Exception as exc:  # noqa: BLE001 - raised again in the parent
+                reply = ('error', exc)
+    finally:
+        helper.close()
+
+
+def _report_helper_failure(reason: str) -> None:
+    """The child's prediction helper was given up: say so on the node's stderr (the predictions
+    are then made in the child itself, in turn)."""
+    print(f'impact_pipeline: prediction helper unavailable, predicting in turn ({reason})', file=sys.stderr)
 
 
 class PipelineProcess:
@@ -100,14 +118,22 @@ class PipelineProcess:
         self._lock = threading.Lock()
         self._conn = None
         self._process = None
+        self._helper = None
+        try:
+            self._helper, helper_conn = start_helper_process(fallback.objects, fallback.support)
+        except Exception as exc:  # noqa: BLE001 - no helper: the child predicts in turn
+            helper_conn = None
+            _report_helper_failure(f'{type(exc).__name__}: {exc}')
         try:
             context = multiprocessing.get_context('spawn')
             self._conn, child_end = context.Pipe(duplex=True)
             self._process = context.Process(
                 target=_child_main, name='impact_pipeline', daemon=True,
-                args=(child_end, fallback.presets, fallback.detector_config, fallback.support))
+                args=(child_end, fallback.presets, fallback.detector_config, fallback.support, helper_conn))
             self._process.start()
             child_end.close()
+            if helper_conn is not None:
+                helper_conn.close()   # the child's now: the helper sees end of file when the child ends
             if not self._conn.poll(start_timeout_s):
                 raise TimeoutError(f'the child built no pipeline within {start_timeout_s:g} s')
             if self._conn.recv()[0] != 'ready':
@@ -124,6 +150,11 @@ class PipelineProcess:
     def pid(self) -> Optional[int]:
         """The child's process id (None when there is no child)."""
         return self._process.pid if self._process is not None else None
+
+    @property
+    def helper_pid(self) -> Optional[int]:
+        """The child's prediction helper's process id (None when there is none)."""
+        return self._helper.pid if self._helper is not None else None
 
     def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
         """:meth:`ImpactPipeline.estimate_window`, in the child."""
@@ -149,6 +180,16 @@ class PipelineProcess:
             if process.is_alive():
                 process.terminate()
                 process.join(5.0)
+        self._end_helper()
+
+    def _end_helper(self) -> None:
+        """Wait for the helper, which ends when the child does (end of file on its pipe)."""
+        helper, self._helper = self._helper, None
+        if helper is not None and helper.pid is not None:
+            helper.join(HELPER_END_TIMEOUT_S)
+            if helper.is_alive():
+                helper.kill()
+                helper.join(5.0)
 
     def _call(self, name: str, local, *args):
         with self._lock:
@@ -176,4 +217,5 @@ class PipelineProcess:
             if process.is_alive():
                 process.kill()
             process.join(5.0)
+        self._end_helper()
         self._on_failure(self.failed)

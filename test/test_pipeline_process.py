@@ -45,8 +45,10 @@ def _untimed(event):
     return event
 
 
-def test_the_child_gives_the_records_of_the_calling_process(child, pipeline, windows):
+def test_the_child_gives_the_records_of_the_calling_process(capfd, child, pipeline, windows):
+    """... with the estimate stage's predictions made in the prediction helper process."""
     assert child.in_child and child.failed is None
+    assert child.helper_pid is not None and _alive(child.helper_pid)
     early, whole, truth = windows
     for e, w in zip(early, whole):
         remote = child.process(w, truth.match(w.onset_ns), child.estimate_window(e))
@@ -57,6 +59,13 @@ def test_the_child_gives_the_records_of_the_calling_process(child, pipeline, win
             np.testing.assert_array_equal(wave['predicted'], local.waveforms[sensor]['predicted'])
             np.testing.assert_array_equal(wave['measured'], local.waveforms[sensor]['measured'])
     assert child.in_child
+    assert 'prediction helper unavailable' not in capfd.readouterr().err
+    # the predictions run there: the helper's CPU time grows with the child's estimates
+    before = _cpu_ticks(child.helper_pid)
+    for _ in range(5):
+        for e in early:
+            child.estimate_window(e)
+    assert _cpu_ticks(child.helper_pid) > before
 
 
 def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
@@ -76,9 +85,11 @@ def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
 def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windows):
     early, whole, _ = windows
     child.estimate_window(early[0])
+    helper = child.helper_pid
     os.kill(child.pid, signal.SIGKILL)
     result = child.process(whole[0])
     assert not child.in_child and 'ChildProcessError' in child.failed and child.pid is None
+    assert not _alive(helper) and child.helper_pid is None    # it ended with the child
     assert _untimed(result.event) == _untimed(pipeline.process(whole[0]).event)
     assert child.estimate_window(early[1]).estimate.ok      # and so on, in this process
 
@@ -106,18 +117,18 @@ def test_the_child_ends_when_its_parent_is_killed(tmp_path):
         'if __name__ == "__main__":\n'
         '    stages = PipelineProcess(ImpactPipeline())\n'
         '    assert stages.in_child, stages.failed\n'
-        '    print(stages.pid, flush=True)\n'
+        '    print(stages.pid, stages.helper_pid, flush=True)\n'
         '    time.sleep(600)\n')
     parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
     try:
-        child_pid = int(parent.stdout.readline().split()[0])
-        assert os.path.exists(f'/proc/{child_pid}')
+        child_pid, helper_pid = (int(pid) for pid in parent.stdout.readline().split()[:2])
+        assert _alive(child_pid) and _alive(helper_pid)
         parent.kill()
         parent.wait(10)
         deadline = time.monotonic() + 20.0
-        while time.monotonic() < deadline and _alive(child_pid):
+        while time.monotonic() < deadline and (_alive(child_pid) or _alive(helper_pid)):
             time.sleep(0.1)
-        assert not _alive(child_pid)
+        assert not _alive(child_pid) and not _alive(helper_pid)
     finally:
         parent.kill()
 
@@ -129,3 +140,10 @@ def _alive(pid: int) -> bool:
             return stat.read().rsplit(')', 1)[1].split()[0] != 'Z'
     except OSError:
         return False
+
+
+def _cpu_ticks(pid: int) -> int:
+    """User + system CPU time of ``pid`` in clock ticks."""
+    with open(f'/proc/{pid}/stat') as stat:
+        fields = stat.read().rsplit(')', 1)[1].split()
+    return int(fields[11]) + int(fields[12])

@@ -216,13 +216,13 @@ def test_prediction_sigma_peak_search_horizon_changes_nothing(pipeline, monkeypa
     """The perturbed predictions search their peaks only up to the central prediction's last
     rival lobe: the same sigma as searching the whole duration, across the face and where two
     wrist lobes nearly tie (about 0.524 m)."""
-    import racket_impact_ros.pipeline as pipeline_module
+    import racket_impact_ros.prediction_points as points_module
     from racket_impact_ros.signal.inverse import Estimate
     cov = np.diag([0.012 ** 2, 1.5 ** 2, 1e-8])
     points = [(x, v) for x in (0.40, 0.47, 0.5236, 0.525, 0.56, 0.62) for v in (25.0, 33.25, 40.0)]
     short = [pipeline._predict_with_sigma(Estimate(x, 0.012, v, 1.5, 0.0, 1e-4, {}, cov, True, 1, 'test'))[1]
              for x, v in points]
-    monkeypatch.setattr(pipeline_module, '_peak_horizon_s', lambda prediction: prediction.duration_s)
+    monkeypatch.setattr(points_module, 'peak_horizon_s', lambda prediction: prediction.duration_s)
     whole = [pipeline._predict_with_sigma(Estimate(x, 0.012, v, 1.5, 0.0, 1e-4, {}, cov, True, 1, 'test'))[1]
              for x, v in points]
     assert short == whole
@@ -251,4 +251,6 @@ def test_published_predicted_waveforms_are_the_model_at_each_sensor_times(live, 
     for sensor, wave in result.waveforms.items():
         alone = pipeline.predictor.waveforms(estimate['location_m'], estimate['relative_speed_mps'],
                                              wave['t_s'] - estimate['onset_shift_s'])[sensor]
-        np.testing.assert_array_equal(wave['predicted'], alone)
+        # the same model to rounding (a uniform axis takes the exponentials' recurrence, the
+        # concatenated one numpy's exponential)
+        np.testing.assert_allclose(wave['predicted'], alone, rtol=1e-11, atol=1e-9 * np.abs(alone).max())

@@ -4,10 +4,13 @@ The closed-form responses (modal vibration, tissue filter) are sums of terms
 c e^{s t} over 0.1 s at 20 kHz: the complex exponential of every rate at every
 sample is most of a prediction's cost. On a uniform time axis (what the
 predictor and the surrogate tabulation use) e^{s t_k} = e^{s t_0} (e^{s dt})^k,
-so one exponential per rate and a running product give the same numbers (the
-product's rounding grows by about one unit in the last place per step: about
-1e-13 relative after 2000 steps, for rates with Re s <= 0 as every damped mode
-and tissue pole has) at a fraction of the cost.
+so one exponential per rate and a running product give the same numbers to
+rounding (the product's rounding, and that of the step dt = t_1 - t_0, grow by
+about one unit in the last place per step: below 1e-11 relative after 2000 steps
+of a 5 kHz mode, for rates with Re s <= 0 as every damped mode and tissue pole
+has) at a fraction of the cost. The step is the first interval, so an axis and
+its prefix give the same numbers bit for bit (the peak search of a shorter
+prediction horizon sees the same samples).
 """
 from __future__ import annotations
 
@@ -25,7 +28,9 @@ def uniform_step_s(t_s: np.ndarray) -> float:
     n = t_s.size
     if n < _MIN_RECURRENCE_SAMPLES:
         return 0.0
-    dt = float(t_s[-1] - t_s[0]) / (n - 1)
+    # the first step, not the mean one: the same axis prefix gives the same step (and the same
+    # exponentials) whatever the axis length
+    dt = float(t_s[1] - t_s[0])
     if not dt > 0.0:
         return 0.0
     deviation = np.abs(t_s - (t_s[0] + dt * np.arange(n)))

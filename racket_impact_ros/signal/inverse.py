@@ -223,6 +223,8 @@ from scipy import signal as sps
 from racket_impact_ros.signal.surrogate_kernel import projected_sensor_model, surrogate_bands
 
 ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
+#: ``ImpactEstimator.estimate``'s on_solution(location m, speed m/s, statistical 3x3 covariance).
+SolutionCallback = Callable[[float, float, np.ndarray], None]
 
 SHOCK_AXIS = 2  # racket_impact_ros.streams.SHOCK_AXIS (kept local: no import cycle)
 
@@ -344,6 +346,9 @@ class Estimate:
     correlation_time_samples: Dict[str, float] = field(default_factory=dict)
     elapsed_s: float = math.nan
     nuisance: Dict[str, float] = field(default_factory=dict)
+    #: 3x3 covariance of the fit alone, before the consistency check's systematic term (None
+    #: when not estimated); sets the difference steps of the prediction's sigma. Not in the record.
+    statistical_covariance: Optional[np.ndarray] = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -367,6 +372,7 @@ class Estimate:
                 return clean(float(value))
             return value
         out = asdict(self)
+        out.pop('statistical_covariance')
         out['covariance'] = np.asarray(self.covariance, dtype=float)
         return {k: clean(v) for k, v in out.items()}
 
@@ -1136,7 +1142,8 @@ class ImpactEstimator:
 
     # ------------------------------------------------------------------ estimate
     def estimate(self, window_times_s: Mapping[str, np.ndarray], window_accel_z: Mapping[str, np.ndarray],
-                 sample_rate_hz: Mapping[str, float], flags: Sequence[str] = ()) -> Estimate:
+                 sample_rate_hz: Mapping[str, float], flags: Sequence[str] = (),
+                 on_solution: Optional[SolutionCallback] = None) -> Estimate:
         """Estimate one impact.
 
         window_times_s[sensor]: sample times (s) relative to the detector's
@@ -1149,6 +1156,11 @@ class ImpactEstimator:
         sample_rate_hz[sensor]: nominal rate (estimated from the times if
         missing or invalid).
         flags: upstream flags, passed through into the result.
+        on_solution(location m, speed m/s, statistical 3x3 covariance): called once the
+        joint fit has converged, before the consistency refits (about a fifth of the
+        estimate's time), so that a caller can start work that needs the solution (the
+        prediction helper); the returned Estimate has the same location, speed and
+        ``statistical_covariance``.
         Never raises on bad data: returns a flagged Estimate (NaN if nothing fits).
         """
         start = time.perf_counter()
@@ -1171,7 +1183,7 @@ class ImpactEstimator:
             out_flags.append('insufficient_data')
             return _nan_estimate(self.method, out_flags, self.sensors, time.perf_counter() - start)
         try:
-            return self._fit(preps, out_flags, start)
+            return self._fit(preps, out_flags, start, on_solution)
         except Exception as exc:  # noqa: BLE001
             out_flags.append('insufficient_data')
             out_flags.append(f'error:{type(exc).__name__}')
@@ -1513,7 +1525,8 @@ class ImpactEstimator:
                     inconsistent = True
         return dict(systematic_var=[float(np.mean(e)) if e else 0.0 for e in excess], inconsistent=inconsistent)
 
-    def _fit(self, preps: List[_Prep], flags: List[str], start: float) -> Estimate:
+    def _fit(self, preps: List[_Prep], flags: List[str], start: float,
+             on_solution: Optional[SolutionCallback] = None) -> Estimate:
         sigma0 = {p.name: self._initial_sigma(p) for p in preps}
         if all(math.isfinite(p.noise) and p.noise > 0 and p.signal_rms < 3.0 * p.noise for p in preps):
             flags.append('low_snr')
@@ -1581,7 +1594,6 @@ class ImpactEstimator:
                                              relative_speed_mps=float(res2.theta[1]),
                                              onset_shift_s=float(res2.theta[2]), delta_chi2=float(delta)))
         theta = res.theta
-        consistency = self._consistency(preps, stats, theta, counter) if self.consistency_check else {}
         # covariance over every free parameter (data + nuisance priors), then the
         # (location, speed, shift) block: the nuisances' uncertainty is included
         free, prior = self._layout(preps)
@@ -1597,6 +1609,10 @@ class ImpactEstimator:
         cov_all = np.full((theta.size, theta.size), np.nan)
         cov_all[np.ix_(free, free)] = cov_free
         cov = cov_all[:3, :3].copy()
+        statistical = cov.copy()
+        if on_solution is not None:
+            on_solution(float(theta[0]), float(theta[1]), statistical.copy())
+        consistency = self._consistency(preps, stats, theta, counter) if self.consistency_check else {}
         if consistency:
             # systematic part: the sensors alone disagree beyond their statistics
             # (the forward model describes them differently wrong): add the excess
@@ -1658,7 +1674,7 @@ class ImpactEstimator:
             relative_residual={n: st['rel'] for n, st in stats.items()},
             sensors_used=tuple(p.name for p in preps), alternatives=tuple(alternatives),
             chi2_per_dof=float(chi2), correlation_time_samples={n: st['tau'] for n, st in stats.items()},
-            elapsed_s=time.perf_counter() - start, nuisance=nuisance)
+            elapsed_s=time.perf_counter() - start, nuisance=nuisance, statistical_covariance=statistical)
 
 
 class _LMResult:

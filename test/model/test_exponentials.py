@@ -20,7 +20,9 @@ def _direct(rates, t):
 def test_uniform_axis_matches_direct_exponentials(t):
     assert uniform_step_s(t) == pytest.approx(t[1] - t[0], rel=1e-12)
     got = exp_outer(RATES, t)
-    assert np.abs(got - _direct(RATES, t)).max() < 1e-12
+    # the step is the axis' first interval: its rounding (1e-16 of |t|) enters the phase once per
+    # step, about 2e-12 after 2000 steps of a 5 kHz mode
+    assert np.abs(got - _direct(RATES, t)).max() < 1e-11
 
 
 def test_non_uniform_axis_and_growing_rates_are_evaluated_directly():
@@ -39,3 +41,9 @@ def test_non_uniform_axis_and_growing_rates_are_evaluated_directly():
 def test_causal_exponentials_hold_the_time_at_zero_before_the_start(t):
     got = causal_exp_outer(RATES, t)
     assert np.abs(got - _direct(RATES, np.maximum(t, 0.0))).max() < 1e-12
+
+
+def test_a_prefix_of_an_axis_gives_the_same_exponentials():
+    """Predictions over a shorter horizon reuse the longer one's numbers bit for bit."""
+    t = np.arange(2000) / 20000.0
+    np.testing.assert_array_equal(exp_outer(RATES, t[:600]), exp_outer(RATES, t)[:, :600])

@@ -1,0 +1,137 @@
+"""The predictor at an inverse estimate, and the 1-sigma of its scalars (ROS-free).
+
+The record's ``prediction`` is the predictor at the estimated (location, relative speed);
+``prediction_sigma`` propagates the estimate's 2x2 covariance linearly through the
+predictor by central differences: four more predictions, half a sigma away in location
+and in speed. :func:`sigma_points` makes the five predictions (all that depends on the
+predictor) and :func:`sigma_of` combines them with a covariance, so that the predictions
+can be made elsewhere while the estimate is being finished (``prediction_helper``): the
+difference steps are set by the fit's statistical covariance, known before the
+estimator's consistency refits, and the result does not depend on where they ran.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+
+from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Predictor
+
+#: the perturbed predictions search their peaks up to the last lobe of the central
+#: prediction reaching this fraction of its peak (a step of half a sigma cannot double a
+#: lobe), times PEAK_HORIZON_FACTOR plus PEAK_HORIZON_MARGIN_S (s); see peak_horizon_s
+PEAK_RIVAL_FRACTION = 0.5
+PEAK_HORIZON_FACTOR = 1.25
+PEAK_HORIZON_MARGIN_S = 0.003
+#: Prediction scalars whose uncertainty is propagated from the estimate.
+SIGMA_KEYS = ('cor_e_r', 'rebound_power_coefficient_e', 'ball_speed_out_mps', 'contact_time_s', 'peak_force_N',
+              'reduced_mass_kg', 'grip_peak_accel_mps2', 'wrist_peak_accel_mps2', 'elbow_peak_accel_mps2')
+#: Smallest difference steps: location (m), relative speed (m/s).
+MIN_STEPS = (1e-3, 0.05)
+
+
+@dataclass
+class SigmaPoints:
+    """The five predictions of ``prediction_sigma``.
+
+    location_m, relative_speed_mps: where (m from the grip end, m/s); centre: the record's
+    prediction there; steps: difference steps (location m, speed m/s), None when the
+    covariance was not finite (no sigma); values: per key of SIGMA_KEYS the predictions'
+    values at +x, -x, +v, -v (None where a prediction lacks it); speed_span_mps: relative
+    speed of the +v prediction minus that of the -v one.
+    """
+
+    location_m: float
+    relative_speed_mps: float
+    centre: dict
+    steps: Optional[Tuple[float, float]] = None
+    values: Optional[Dict[str, Tuple[Optional[float], ...]]] = None
+    speed_span_mps: float = 0.0
+
+
+def prediction_record(prediction) -> dict:
+    """The event's ``prediction`` object from a Prediction (inputs dropped, speeds named)."""
+    record = prediction.to_dict()
+    record.pop('inputs', None)
+    record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
+    record['racket_speed_mps'] = prediction.racket_speed_mps
+    record['racket_speed_source'] = 'swing_model'
+    return record
+
+
+def peak_horizon_s(prediction) -> float:
+    """How long after contact (s) a slightly perturbed prediction's peaks can lie: every lobe
+    that could become a peak (at least ``PEAK_RIVAL_FRACTION`` of the peak of ``prediction``,
+    made with waveforms, on any sensor) lies before it, with a margin; at most the
+    prediction's own duration."""
+    t = prediction.t_s
+    last = max(float(t[np.flatnonzero(np.abs(w) >= PEAK_RIVAL_FRACTION * np.max(np.abs(w)))[-1]])
+               for w in prediction.waveforms.values())
+    return min(prediction.duration_s, PEAK_HORIZON_FACTOR * last + PEAK_HORIZON_MARGIN_S)
+
+
+def prediction_at(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
+                  duration_s: float = DEFAULT_DURATION_S, waveforms: bool = False):
+    """Predictor output for a stroke at ``location_m`` (m from the grip end) with relative speed
+    ``relative_speed_mps`` (m/s): the racket speed at the point from the swing model, the ball
+    the rest; peaks over ``duration_s`` (s) after contact; rebound numbers for ``support``."""
+    racket_speed = float(predictor.swing_speed_mps(np.asarray(location_m)))
+    ball_speed = max(relative_speed_mps - racket_speed, 0.0)
+    if ball_speed == 0.0:
+        racket_speed = relative_speed_mps
+    return predictor.predict(ball_speed_in_mps=ball_speed, racket_speed_mps=racket_speed, location_m=location_m,
+                             support=support, duration_s=duration_s, waveforms=waveforms)
+
+
+def sigma_steps(covariance: np.ndarray) -> Optional[Tuple[float, float]]:
+    """Difference steps (location m, speed m/s): half the 1-sigma of the 2x2 (location,
+    speed) block of ``covariance``, at least MIN_STEPS; None when it is not finite."""
+    cov = np.asarray(covariance, dtype=float)[:2, :2]
+    if not np.all(np.isfinite(cov)):
+        return None
+    return (max(MIN_STEPS[0], 0.5 * float(np.sqrt(max(cov[0, 0], 0.0)))),
+            max(MIN_STEPS[1], 0.5 * float(np.sqrt(max(cov[1, 1], 0.0)))))
+
+
+def sigma_points(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
+                 steps: Optional[Tuple[float, float]]) -> SigmaPoints:
+    """The prediction at (location m, relative speed m/s) and, with ``steps``, at the four
+    difference points around it (location kept ``steps[0]`` inside the racket); the four
+    search their peaks only up to ``peak_horizon_s`` of the central one."""
+    x, v = float(location_m), float(relative_speed_mps)
+    central = prediction_at(predictor, support, x, v, waveforms=True)
+    if steps is None:
+        return SigmaPoints(x, v, prediction_record(central))
+    dx, dv = steps
+    xc = min(max(x, dx), predictor.racket.length_m - dx)
+    horizon = peak_horizon_s(central)
+    points = (prediction_at(predictor, support, xc + dx, v, horizon),
+              prediction_at(predictor, support, xc - dx, v, horizon),
+              prediction_at(predictor, support, xc, v + dv, horizon),
+              prediction_at(predictor, support, xc, max(v - dv, 0.1), horizon))
+    values = {}
+    for key in SIGMA_KEYS:
+        try:
+            values[key] = tuple(float(p.value(key)) for p in points)
+        except (TypeError, AttributeError):
+            values[key] = None
+    return SigmaPoints(x, v, prediction_record(central), (dx, dv), values,
+                       points[2].relative_speed_mps - points[3].relative_speed_mps)
+
+
+def sigma_of(points: SigmaPoints, covariance: np.ndarray) -> Optional[Dict[str, float]]:
+    """1-sigma of the SIGMA_KEYS scalars: gradient from the central differences of ``points``
+    through the 2x2 (location, speed) block of ``covariance``; None without steps or
+    with a covariance that is not finite."""
+    cov = np.asarray(covariance, dtype=float)[:2, :2]
+    if points.steps is None or not np.all(np.isfinite(cov)):
+        return None
+    sigma = {}
+    for key, vals in points.values.items():
+        if vals is None:
+            continue
+        plus_x, minus_x, plus_v, minus_v = vals
+        jac = np.array([(plus_x - minus_x) / (2 * points.steps[0]), (plus_v - minus_v) / points.speed_span_mps])
+        sigma[key] = float(np.sqrt(max(jac @ cov @ jac, 0.0)))
+    return sigma
