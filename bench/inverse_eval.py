@@ -48,9 +48,9 @@ LEGACY = dict(domain='acceleration', window_pre_s=0.003, max_time_scale_deviatio
 
 def run_session(job):
     """Simulate one session and analyse it; returns per-event rows and timings."""
-    preset, seed, strokes, legacy = job
+    preset, seed, strokes, legacy, overrides = job
     from racket_impact_ros.pipeline import ImpactPipeline, analyze_streams
-    from racket_impact_ros.signal.inverse import ImpactEstimator
+    from racket_impact_ros.signal.inverse import ImpactEstimator, make_estimator
     from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
     t0 = time.perf_counter()
@@ -62,6 +62,9 @@ def run_session(job):
         old = pipeline.estimator
         pipeline.estimator = ImpactEstimator(pipeline.predictor.waveforms, bounds_location_m=old.bounds_location_m,
                                              **LEGACY)
+    elif overrides:
+        pipeline.estimator = make_estimator(pipeline.predictor, bounds_location_m=pipeline.estimator.bounds_location_m,
+                                            **overrides)
     t_build = time.perf_counter() - t0
     est = pipeline.estimator
     t0 = time.perf_counter()
@@ -168,15 +171,18 @@ def main():
     ap.add_argument('--jobs', type=int, default=5)
     ap.add_argument('--legacy', action='store_true', help='the estimator as it was before the robust version')
     ap.add_argument('--presets', nargs='+', default=['default_lab', 'noisy', 'consumer_imu'])
+    ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                    help='ImpactEstimator keyword arguments (numbers) over the pipeline\'s defaults')
     args = ap.parse_args()
+    overrides = {k: float(v) for k, v in (item.split('=', 1) for item in args.set)}
     jobs = []
     for preset in args.presets:
         seeds = args.seeds if preset == 'default_lab' else args.seeds[:1]
-        jobs += [(preset, s, args.strokes, args.legacy) for s in seeds]
+        jobs += [(preset, s, args.strokes, args.legacy, overrides) for s in seeds]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, min(args.jobs, len(jobs)))) as pool:
         out = list(pool.map(run_session, jobs))
-    print(f'estimator: {"legacy" if args.legacy else "default"}; {len(jobs)} sessions in {time.perf_counter() - t0:.0f} s; '
+    print(f'estimator: {"legacy" if args.legacy else "default"}{" with " + str(overrides) if overrides else ""}; {len(jobs)} sessions in {time.perf_counter() - t0:.0f} s; '
           f'estimator build {np.median([o["t_build"] for o in out]):.1f} s (median, pipeline constructor); '
           f'simulate {np.median([o["t_sim"] for o in out]):.1f} s, analyze {np.median([o["t_analyze"] for o in out]):.1f} s '
           f'per session')

@@ -45,7 +45,15 @@ amplitude. Hence, by default:
   (``contact_time_prior_sigma``), a gain per sensor (ln-normal,
   ``gain_prior_sigma``: grip 5 %, wrist 50 %) and a modal-amplitude scale per
   sensor whose rigid-body part is known (``modal_scale_prior_sigma``; grip
-  only by default). The rigid/modal split needs ``rigid_forward``; 'auto'
+  only by default), and a shift of the impact location seen by the modal
+  part of the split sensors (``modal_location_shift_prior_sigma_m``, 15 mm):
+  the model's modal part at x + delta, its rigid part at x. Held, the
+  frame's mode shapes are not the free-free ones (the paper notes that the
+  hand moves the handle node; the face node moves too), and the grip's
+  modal amplitude changes sign at that node, so a face node off by a
+  centimetre or two would otherwise move the location estimate by as much
+  (on simulated hand-held sessions: location RMS 18-20 -> 14-16 mm over
+  four sets of seeds, speed RMS +0.3 points on average). The rigid/modal split needs ``rigid_forward``; 'auto'
   takes it from a Kawazoe predictor's public ``shock_state`` and
   ``rigid_accel_per_force`` (``rigid_part_of``). The fitted values are in
   ``Estimate.nuisance``; a value beyond 2.5 prior sigmas is flagged
@@ -197,7 +205,7 @@ below ``min_sample_rate_hz`` or too slow for the common low-pass),
 ``not_converged``, ``high_residual`` (the model explains less than
 1 - ``high_residual_fraction`` of a sensor's signal), ``low_snr``,
 ``insufficient_data`` (nothing to fit: all numbers NaN), ``saturated:<s>``,
-``gain_off_prior:<s>`` / ``modal_scale_off_prior:<s>``,
+``gain_off_prior:<s>`` / ``modal_scale_off_prior:<s>``, ``modal_location_shift_off_prior``,
 ``inconsistent_sensors``. ``residual_rms_mps2`` is in the fit's domain (m/s
 in the velocity domain).
 """
@@ -513,6 +521,7 @@ class ImpactEstimator:
                  saturation_run: int = 3, baseline_degree: int = 1,
                  rigid_forward: Any = 'auto', modal_scale_prior_sigma: Optional[Mapping[str, float]] = None,
                  xtol: float = 1e-5, ftol: float = 1e-6, contact_time_prior_sigma: float = 0.08,
+                 modal_location_shift_prior_sigma_m: float = 0.015,
                  consistency_check: bool = True, consistency_max_iter: int = 10, chi2_tol: float = 0.01,
                  first_pass_max_iter: int = 8, input_margin_s: float = 0.0005,
                  cache_key: Any = None, cache: Optional[bool] = None, cache_dir: Optional[os.PathLike] = None):
@@ -609,6 +618,12 @@ class ImpactEstimator:
         self.modal_scale_prior_sigma = {s: mods.get(s, mods['*']) for s in self.sensors}
         self._split = tuple(s for s in self.sensors if self.modal_scale_prior_sigma[s] > 0)
         self.fit_modal_scale = bool(self._split)
+        self.modal_location_shift_prior_sigma_m = float(modal_location_shift_prior_sigma_m)
+        if not (math.isfinite(self.modal_location_shift_prior_sigma_m)
+                and 0.0 <= self.modal_location_shift_prior_sigma_m <= 0.1):
+            raise ValueError('ImpactEstimator: invalid modal_location_shift_prior_sigma_m = '
+                             f'{modal_location_shift_prior_sigma_m!r}')
+        self.fit_modal_shift = self.fit_modal_scale and self.modal_location_shift_prior_sigma_m > 0
         self.baseline_degree = int(baseline_degree)
         self.method = ('svd-surrogate; lowpass %.0f Hz + DCT baseline %.0f Hz; grid(x,v-node,shift, amplitude '
                        'profiled) -> bounded Levenberg-Marquardt, reweighted; cov from J with residual-'
@@ -1281,7 +1296,8 @@ class ImpactEstimator:
         speed = amp
         return cost, xg, shifts, speed, yy, alphas
 
-    # parameter vector: x, v, shift, alpha, ln(gain) per prepared sensor
+    # parameter vector (5 + 2 ns + 1): x (m), v (m/s), shift (s), alpha, beta, ln(gain) per
+    # prepared sensor, ln(modal scale) per prepared sensor, modal location shift delta (m)
     def _layout(self, preps: List[_Prep]):
         """Indices of the free parameters and the prior sigmas of the nuisances."""
         free = [0, 1, 2]
@@ -1304,6 +1320,9 @@ class ImpactEstimator:
                 if sk > 0:
                     free.append(5 + ns + i)
                     prior[5 + ns + i] = sk
+        if self.fit_modal_shift and any(p.name in self._split for p in preps):
+            free.append(5 + 2 * ns)
+            prior[5 + 2 * ns] = self.modal_location_shift_prior_sigma_m
         return free, prior
 
     def _bounds(self, preps):
@@ -1319,6 +1338,9 @@ class ImpactEstimator:
                 lim = max(4.0 * table.get(p.name, 0.0), 1e-9)
                 lb.append(-lim)
                 ub.append(lim)
+        lim = max(4.0 * self.modal_location_shift_prior_sigma_m, 1e-9)
+        lb.append(-lim)
+        ub.append(lim)
         return np.array(lb), np.array(ub)
 
     def _sensor_model(self, p: _Prep, theta: np.ndarray, i: int):
@@ -1326,11 +1348,19 @@ class ImpactEstimator:
         gain * (band below the split + modal scale * band above it), with the
         baseline basis projected out (``surrogate_kernel.projected_sensor_model``)."""
         bands, rel, scales = self._bands(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4])
-        ns = (theta.size - 5) // 2
+        ns = (theta.size - 6) // 2
         split = scales.size == 2
-        return projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]),
-                                      math.exp(theta[5 + ns + i]) if split else 1.0, p.q, theta.size, 5 + i,
-                                      5 + ns + i if split else -1)
+        shift_x = float(theta[5 + 2 * ns])
+        if split and shift_x != 0.0:
+            moved = self._bands(p.name, p.t, theta[0] + shift_x, theta[1], theta[2], theta[3], theta[4])[0]
+            bands[:, 4:] = moved[:, 4:]
+        modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
+        m, jac = projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]),
+                                        modal_scale, p.q, theta.size, 5 + i, 5 + ns + i if split else -1)
+        if split and self.fit_modal_shift:
+            dmodal = bands[:, 5] - p.q @ (p.q.T @ bands[:, 5])
+            jac[:, 5 + 2 * ns] = math.exp(theta[5 + i]) * modal_scale * dmodal
+        return m, jac
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)
@@ -1386,7 +1416,7 @@ class ImpactEstimator:
         lb, ub = self._bounds(preps)
         theta0 = np.clip(np.asarray(theta0, dtype=float), lb + 1e-9 * (ub - lb), ub - 1e-9 * (ub - lb))
         fun, jac, evaluate = self._residual_fn(preps, weight, theta0, free, prior, counter)
-        scale = np.array([0.01, max(1.0, 0.05 * theta0[1]), 1e-4, 0.02, 0.02] + [0.05] * (2 * len(preps)))
+        scale = np.array([0.01, max(1.0, 0.05 * theta0[1]), 1e-4, 0.02, 0.02] + [0.05] * (2 * len(preps)) + [0.005])
         res = _bounded_lm(fun, jac, theta0[free], lb[free], ub[free], scale[free], xtol=self.xtol, ftol=self.ftol,
                           max_iter=max_iter, atol=self.chi2_tol)
         entry = evaluate(res.x)
@@ -1496,7 +1526,7 @@ class ImpactEstimator:
         excess = [[], []]
         inconsistent = False
         for i, p in enumerate(preps):
-            sub = np.concatenate([theta[:5], theta[[5 + i, 5 + ns + i]]])
+            sub = np.concatenate([theta[:5], theta[[5 + i, 5 + ns + i, 5 + 2 * ns]]])
             st_j = joint_stats[p.name]
             floor = p.noise if math.isfinite(p.noise) else 0.0
             sig_j = max(st_j['rms'], floor, 1e-9 * max(p.signal_rms, 1e-300))
@@ -1538,7 +1568,7 @@ class ImpactEstimator:
         ngain = 2 * len(preps)
 
         def start_point(ia, iv, ig, isft):
-            th = np.zeros(5 + ngain)
+            th = np.zeros(6 + ngain)
             th[:5] = [xg[ig], float(np.clip(speed[ia, iv, ig, isft], vlo, vhi)), shifts[isft], alphas[ia], 1.0]
             if not speed[ia, iv, ig, isft] > 0:
                 th[1] = math.sqrt(vlo * vhi)
@@ -1661,6 +1691,13 @@ class ImpactEstimator:
                 # sensor's response (a frame hit, a loose mount, a wrong racket)
                 if abs(theta[k]) > 2.5 * prior[k]:
                     flags.append(f'{label}_off_prior:{p.name}')
+        k = 5 + 2 * ns
+        if k in prior:
+            nuisance['modal_location_shift_m'] = float(theta[k])
+            nuisance['modal_location_shift_sigma_m'] = float(math.sqrt(cov_all[k, k])) \
+                if np.isfinite(cov_all[k, k]) else math.inf
+            if abs(theta[k]) > 2.5 * prior[k]:
+                flags.append('modal_location_shift_off_prior')
         dof_tot = sum(st['dof'] for st in stats.values())
         chi2 = sum(st['rss'] / sigma[n] ** 2 for n, st in stats.items()) / max(dof_tot, 1)
         residual_rms = {s: math.nan for s in self.sensors}

@@ -51,7 +51,11 @@ def rigid_waveforms(x: float, v: float, t, contact_scale=1.0):
 
 
 def waveforms(x: float, v: float, t, freq_scale=(1.0, 1.0), modal_scale=MODAL_SCALE, contact_scale=1.0,
-              damping_scale=1.0, gains=None):
+              damping_scale=1.0, gains=None, modal_location_shift_m=0.0):
+    """Shock-axis acceleration (m/s^2) per sensor at times t (s) after contact start, for a
+    hit at x (m from the grip end) at relative speed v (m/s); the modes are excited as by
+    a hit at x + modal_location_shift_m (m), i.e. mode shapes whose face nodes sit that
+    much further in."""
     t = np.asarray(t, dtype=float)
     m_r = 1.0 / (1.0 / M_SYS + (x - X_G) ** 2 / I_G)
     tc = contact_time(v) * contact_scale
@@ -67,7 +71,7 @@ def waveforms(x: float, v: float, t, freq_scale=(1.0, 1.0), modal_scale=MODAL_SC
             w = 2 * math.pi * f
             zeta = ZETA_GRIP[k] * (WRIST_DAMPING if name == 'wrist' else 1.0) * damping_scale
             spec = 2 * f_max * tc * abs(math.cos(math.pi * f * tc)) / (math.pi * abs(1 - (2 * f * tc) ** 2))
-            amp = modal_scale * w * float(beam_mode(k, xs) * beam_mode(k, x)) * spec
+            amp = modal_scale * w * float(beam_mode(k, xs) * beam_mode(k, x + modal_location_shift_m)) * spec
             a = a + np.where(t >= 0, -amp * np.exp(-zeta * w * t) * np.sin(w * t), 0.0)
         out[name] = a * (1.0 if gains is None else gains.get(name, 1.0))
     return out

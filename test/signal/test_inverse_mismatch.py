@@ -108,3 +108,49 @@ def test_nominal_estimator_is_worse_on_mismatch():
     p = np.sqrt(np.mean(np.square(err['plain']), axis=0))
     r = np.sqrt(np.mean(np.square(err['robust']), axis=0))
     assert r[0] < p[0] or r[1] < p[1]
+
+
+
+@pytest.fixture(scope='module')
+def shift_pair():
+    """The robust estimator with (default) and without the modal location shift."""
+    kw = dict(rigid_forward=S.rigid_waveforms, modal_scale_prior_sigma=MODAL, validate_surrogate=False)
+    return (ImpactEstimator(S.waveforms, S.FACE, **kw),
+            ImpactEstimator(S.waveforms, S.FACE, modal_location_shift_prior_sigma_m=0.0, **kw))
+
+
+def _shift_runs(pair, shift_m, seed):
+    """12 hits on data whose modes are excited as by a hit shift_m (m) further out than
+    the rigid-body part's (inverse_synth's own beam, not the estimator's surrogate):
+    per hit the true x, both estimates."""
+    forward = functools.partial(S.waveforms, modal_location_shift_m=shift_m)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(12):
+        x = rng.uniform(S.FACE[0] + 0.03, S.FACE[1] - 0.04)
+        data = S.measure(x, rng.uniform(15.0, 45.0), rng, noise=5.0, forward=forward)[:3]
+        out.append((x, pair[0].estimate(*data), pair[1].estimate(*data)))
+    return out
+
+
+def test_modal_location_shift_takes_up_a_moved_face_node(shift_pair):
+    """Held, the frame's face node moves: with the modes of a hit 15 mm further out (one
+    prior sigma), the fitted shift has the sign of the move and the location error is
+    smaller than without that nuisance, which can only move the location."""
+    runs = _shift_runs(shift_pair, 0.015, 33)
+    rms = [float(np.sqrt(np.mean([(es[k].location_m - x) ** 2 for x, *es in runs]))) for k in (0, 1)]
+    fitted = np.array([e.nuisance['modal_location_shift_m'] for _, e, _ in runs])
+    assert all('modal_location_shift_m' not in e0.nuisance for *_, e0 in runs)
+    assert rms[0] < rms[1] - 0.002, rms
+    assert fitted.mean() > 0.003 and fitted.max() > 0.0075, fitted
+
+
+def test_modal_location_shift_costs_precision_that_its_sigma_states(shift_pair):
+    """Where the model's node is right, the free shift makes the location less precise
+    (near the centre of percussion the rigid-body part barely fixes it); the reported
+    sigma grows with it, so the errors stay within 3 sigma."""
+    runs = _shift_runs(shift_pair, 0.0, 33)
+    z = np.array([abs(e.location_m - x) / e.location_sigma_m for x, e, _ in runs])
+    assert np.all(z < 3.0), z
+    sig = np.array([[e.location_sigma_m, e0.location_sigma_m] for _, e, e0 in runs])
+    assert np.median(sig[:, 0] / sig[:, 1]) > 1.0

@@ -103,12 +103,14 @@ def test_fit_jacobian_matches_central_differences(est, sensor):
     # steps of about one table cell (location, time): the surrogate is linear between its
     # cells while the analytic slopes interpolate the tabulated derivatives, so differences
     # inside one cell would see the chord, not the slope
-    steps = [4 * est._dxf, 1e-2, est._dt, 1e-3, 1e-3] + [1e-5] * (2 * ns)
-    tolerance = [2e-3, 1e-6, 2e-2, 2e-2, 2e-2] + [1e-6] * (2 * ns)
+    assert est.fit_modal_shift
+    steps = [4 * est._dxf, 1e-2, est._dt, 1e-3, 1e-3] + [1e-5] * (2 * ns) + [4 * est._dxf]
+    tolerance = [2e-3, 1e-6, 2e-2, 2e-2, 2e-2] + [1e-6] * (2 * ns) + [2e-3]
+    split = sensor in est._split
     for _ in range(4):
-        theta = np.concatenate([[rng.uniform(lo + 0.01, hi - 0.01), rng.uniform(14.0, 45.0),
+        theta = np.concatenate([[rng.uniform(lo + 0.03, hi - 0.03), rng.uniform(14.0, 45.0),
                                  rng.uniform(-3e-4, 3e-4), rng.uniform(0.9, 1.1), rng.uniform(0.9, 1.1)],
-                                rng.normal(0.0, 0.2, 2 * ns)])
+                                rng.normal(0.0, 0.2, 2 * ns), [rng.uniform(-0.02, 0.02)]])
         m, jac = est._sensor_model(prep, theta, i)
         assert np.abs(prep.q.T @ m).max() < 1e-10 * np.abs(m).max()
         for k, h in enumerate(steps):
@@ -116,6 +118,8 @@ def test_fit_jacobian_matches_central_differences(est, sensor):
             up[k] += h
             down[k] -= h
             numeric = (est._sensor_model(prep, up, i)[0] - est._sensor_model(prep, down, i)[0]) / (2 * h)
-            assert np.abs(jac[:, k] - numeric).max() <= tolerance[k] * np.abs(numeric).max(), k
+            assert np.abs(jac[:, k] - numeric).max() <= tolerance[k] * np.abs(numeric).max() + 1e-300, k
+        # the modal location shift moves only the modal part of a split sensor
+        assert np.abs(jac[:, -1]).max() > 0 if split else not jac[:, -1].any()
         other = [k for k in range(5, 5 + 2 * ns) if k not in (5 + i, 5 + ns + i)]
         assert not jac[:, other].any()
