@@ -971,25 +971,36 @@ class ImpactEstimator:
         w = np.array([d1 * d2 * d3 * k0, d0 * d2 * d3 * k1, d0 * d1 * d3 * k2, d0 * d1 * d2 * k3])
         dw = np.array([(d2 * d3 + d1 * d3 + d1 * d2) * k0, (d2 * d3 + d0 * d3 + d0 * d2) * k1,
                        (d1 * d3 + d0 * d3 + d0 * d1) * k2, (d1 * d2 + d0 * d2 + d0 * d1) * k3])
+        return (i0, w, dw, *self._cell(x))
+
+    def _cell(self, x: float) -> Tuple[int, float]:
+        """The fine location cell of x (m) and the position in it (0..1, beyond on the ends)."""
         fx = (x - self._xf0) / self._dxf
         j = min(max(int(math.floor(fx)), 0), self._nf - 2)
-        return i0, w, dw, j, fx - j
+        return j, fx - j
 
     def _bands(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
-               beta: float = 1.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+               beta: float = 1.0, modal_shift: float = 0.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Surrogate of sensor ``s`` at times t (s, relative to the detected onset) for a hit
         at x (m) with relative speed v (m/s), per band: (N, 4 nb) with band b's columns
         4b .. 4b+3 = its response m_b, dm_b/dx, c dw/du (so that dm_b/dv = that + m_b / v,
         u = ln v) and dm_b/dtau (model-time derivative). Bands: rigid-body part at model time
         tau = beta (t - shift) (its pulse duration) and modal part at alpha (t - shift) (the
         hand-held frame's modal time constants) for a split sensor; otherwise one band, the
-        whole response at alpha (t - shift). Also returns t - shift (s) and the bands' time
-        scales. Compiled: ``surrogate_kernel.surrogate_bands``."""
+        whole response at alpha (t - shift). A split sensor's modal part is that of a hit at
+        x + modal_shift (m). Also returns t - shift (s) and the bands' time scales. Compiled:
+        ``surrogate_kernel.surrogate_bands``."""
         tab = self._tables[s]
         i0, w, dw, j, fr = self._brackets(x, v)
         rel = t - shift
-        scales = np.array([beta, alpha]) if s in self._split else np.array([alpha])
-        bands = surrogate_bands(tab.gather_all, tab.cd, j, fr, i0, w, dw, float(v), rel, scales, self._t0,
+        if s in self._split:
+            scales = np.array([beta, alpha])
+            jm, frm = self._cell(x + modal_shift)
+            cells, fracs = np.array([j, jm]), np.array([fr, frm])
+        else:
+            scales = np.array([alpha])
+            cells, fracs = np.array([j]), np.array([fr])
+        bands = surrogate_bands(tab.gather_all, tab.cd, cells, fracs, i0, w, dw, float(v), rel, scales, self._t0,
                                 self._inv_dt, self._nt, self._u_nodes.size)
         return bands, rel, scales
 
@@ -1345,22 +1356,17 @@ class ImpactEstimator:
 
     def _sensor_model(self, p: _Prep, theta: np.ndarray, i: int):
         """Projected model of one sensor, (N,) and its (N, n_theta) Jacobian:
-        gain * (band below the split + modal scale * band above it), with the
-        baseline basis projected out (``surrogate_kernel.projected_sensor_model``)."""
-        bands, rel, scales = self._bands(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4])
+        gain * (band below the split + modal scale * band above it, that one at the
+        location plus the modal location shift), with the baseline basis projected out
+        (``surrogate_kernel.projected_sensor_model``)."""
         ns = (theta.size - 6) // 2
+        bands, rel, scales = self._bands(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4],
+                                         float(theta[5 + 2 * ns]))
         split = scales.size == 2
-        shift_x = float(theta[5 + 2 * ns])
-        if split and shift_x != 0.0:
-            moved = self._bands(p.name, p.t, theta[0] + shift_x, theta[1], theta[2], theta[3], theta[4])[0]
-            bands[:, 4:] = moved[:, 4:]
         modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
-        m, jac = projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]),
-                                        modal_scale, p.q, theta.size, 5 + i, 5 + ns + i if split else -1)
-        if split and self.fit_modal_shift:
-            dmodal = bands[:, 5] - p.q @ (p.q.T @ bands[:, 5])
-            jac[:, 5 + 2 * ns] = math.exp(theta[5 + i]) * modal_scale * dmodal
-        return m, jac
+        return projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]), modal_scale,
+                                      p.q, theta.size, 5 + i, 5 + ns + i if split else -1,
+                                      5 + 2 * ns if split and self.fit_modal_shift else -1)
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)

@@ -22,12 +22,13 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cell: int, cell_frac: float, node0: int,
+def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cells: np.ndarray, cell_fracs: np.ndarray, node0: int,
                     w: np.ndarray, dw: np.ndarray, v: float, rel: np.ndarray, scales: np.ndarray,
                     t0: float, inv_dt: float, nt: int, nv: int) -> np.ndarray:
     """The surrogate's bands at model times: (N, 4 nb).
 
-    cell, cell_frac: fine location cell and the position in it (0..1); node0: first of
+    cells, cell_fracs: per band the fine location cell and the position in it (0..1;
+    the bands of one sensor may be evaluated at different locations); node0: first of
     the four speed nodes bracketing the speed; w, dw: their cubic Lagrange weights and
     d/du (u = ln v); v: relative speed (m/s); rel: sample times minus the onset shift
     (s); scales: per band its model-time scale (band b's model time is scales[b] * rel).
@@ -37,19 +38,22 @@ def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cell: int, cell_frac: fl
     n_cd = cd.shape[3]
     nb = scales.size
     n = rel.size
-    # per node and basis function: weights of the value, d/dx, d/du part (all applied to
-    # the basis) and of the model-time derivative (applied to dbasis)
-    ac = np.empty((4, n_cd))
-    acx = np.empty((4, n_cd))
-    acu = np.empty((4, n_cd))
-    for node in range(4):
-        amp = v * w[node]
-        for r in range(n_cd):
-            c = cd[cell, node0 + node, 0, r] * (1.0 - cell_frac) + cd[cell + 1, node0 + node, 0, r] * cell_frac
-            dc = cd[cell, node0 + node, 1, r] * (1.0 - cell_frac) + cd[cell + 1, node0 + node, 1, r] * cell_frac
-            ac[node, r] = c * amp
-            acx[node, r] = dc * amp
-            acu[node, r] = c * dw[node]
+    # per band, node and basis function: weights of the value, d/dx, d/du part (all
+    # applied to the basis) and of the model-time derivative (applied to dbasis)
+    ac = np.empty((nb, 4, n_cd))
+    acx = np.empty((nb, 4, n_cd))
+    acu = np.empty((nb, 4, n_cd))
+    for b in range(nb):
+        cell = cells[b]
+        fr = cell_fracs[b]
+        for node in range(4):
+            amp = v * w[node]
+            for r in range(n_cd):
+                c = cd[cell, node0 + node, 0, r] * (1.0 - fr) + cd[cell + 1, node0 + node, 0, r] * fr
+                dc = cd[cell, node0 + node, 1, r] * (1.0 - fr) + cd[cell + 1, node0 + node, 1, r] * fr
+                ac[b, node, r] = c * amp
+                acx[b, node, r] = dc * amp
+                acu[b, node, r] = c * dw[node]
     out = np.empty((n, 4 * nb))
     for b in range(nb):
         for i in range(n):
@@ -62,10 +66,10 @@ def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cell: int, cell_frac: fl
                 row = gather[row0 + node]
                 for r in range(n_cd):
                     basis = row[r] + f * row[2 * n_cd + r]
-                    s0 += ac[node, r] * basis
-                    s1 += acx[node, r] * basis
-                    s2 += acu[node, r] * basis
-                    s3 += ac[node, r] * (row[n_cd + r] + f * row[3 * n_cd + r])
+                    s0 += ac[b, node, r] * basis
+                    s1 += acx[b, node, r] * basis
+                    s2 += acu[b, node, r] * basis
+                    s3 += ac[b, node, r] * (row[n_cd + r] + f * row[3 * n_cd + r])
             out[i, 4 * b] = s0
             out[i, 4 * b + 1] = s1
             out[i, 4 * b + 2] = s2
@@ -76,17 +80,18 @@ def surrogate_bands(gather: np.ndarray, cd: np.ndarray, cell: int, cell_frac: fl
 @njit(cache=True, nogil=True)
 def projected_sensor_model(bands: np.ndarray, rel: np.ndarray, scales: np.ndarray, v: float, gain: float,
                            modal_scale: float, q: np.ndarray, n_theta: int, col_gain: int,
-                           col_modal: int) -> tuple:
+                           col_modal: int, col_modal_shift: int) -> tuple:
     """One sensor's model and Jacobian from its ``surrogate_bands``, with the baseline
     basis q (N, nq; orthonormal columns) projected out: (m (N,), jac (N, n_theta)).
 
     m = gain * (rigid band + modal_scale * modal band) for a split sensor (two bands),
     gain * band for an unsplit one. Jacobian columns: 0..4 location (m), speed (m/s),
     onset shift (s), modal time scale alpha, pulse-duration scale beta; ``col_gain``
-    d/d ln gain; ``col_modal`` d/d ln modal_scale (split sensors only, else -1)."""
+    d/d ln gain; ``col_modal`` d/d ln modal_scale and ``col_modal_shift`` d/d(modal
+    location shift) (split sensors only, else -1)."""
     n = bands.shape[0]
     split = scales.size == 2
-    y = np.zeros((n, 7))    # m, dm/dx, dm/dv, dm/dshift, dm/dalpha, dm/dbeta, modal band's m
+    y = np.zeros((n, 8))    # m, dm/dx, dm/dv, dm/dshift, dm/dalpha, dm/dbeta, modal band's m and d/dx
     for i in range(n):
         for b in range(scales.size):
             weight = modal_scale if b == 1 else 1.0
@@ -99,9 +104,10 @@ def projected_sensor_model(bands: np.ndarray, rel: np.ndarray, scales: np.ndarra
             y[i, 4] = modal_scale * rel[i] * bands[i, 7]   # modal time scale: modal band
             y[i, 5] = rel[i] * bands[i, 3]                 # pulse duration: rigid band
             y[i, 6] = bands[i, 4]
+            y[i, 7] = bands[i, 5]
         else:
             y[i, 4] = rel[i] * bands[i, 3]                 # one band: the whole response's time scale
-    for c in range(7):
+    for c in range(8):
         for j in range(q.shape[1]):
             dot = 0.0
             for i in range(n):
@@ -116,4 +122,6 @@ def projected_sensor_model(bands: np.ndarray, rel: np.ndarray, scales: np.ndarra
         jac[i, col_gain] = m[i]
         if col_modal >= 0:
             jac[i, col_modal] = gain * modal_scale * y[i, 6]
+        if col_modal_shift >= 0:
+            jac[i, col_modal_shift] = gain * modal_scale * y[i, 7]
     return m, jac
