@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from typing import Dict
+from typing import Dict, Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -224,7 +224,11 @@ class ImpactPredictor(Node):
                          KeyValue(key='early_estimates_used', value=str(self.worker.prepared_used)),
                          KeyValue(key='early_estimate_errors', value=str(self.worker.prepare_errors)),
                          KeyValue(key='pipeline_in_child_process', value=str(bool(self.child and self.child.in_child))),
-                         KeyValue(key='child_process_failure', value=(self.child.failed or '') if self.child else '')]
+                         KeyValue(key='child_process_failure', value=(self.child.failed or '') if self.child else ''),
+                         KeyValue(key='pipeline_child_pid', value=_pid_text(self.child.pid if self.child and self.child.in_child else None)),
+                         KeyValue(key='prediction_helper_pid',
+                                  value=_pid_text(self.child.helper_pid
+                                                  if self.child and self.child.in_child else None))]
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),
@@ -247,6 +251,11 @@ class ImpactPredictor(Node):
             self.get_logger().error('impacts still being processed at shutdown were lost')
         if self.child is not None:
             self.child.close()
+
+
+def _pid_text(pid: Optional[int]) -> str:
+    """A process id as a diagnostics value ('' for none)."""
+    return '' if pid is None else str(pid)
 
 
 def main(args=None) -> int:

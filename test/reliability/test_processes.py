@@ -260,19 +260,9 @@ def test_kill_9_of_the_runner_stops_its_nodes(tmp_path):
     assert segments and all((seg / 'metadata.yaml').exists() for seg in segments)   # closed cleanly
 
 
-def _pipeline_child_of(pid: int) -> int:
-    """The pid of a process's multiprocessing worker (its child running spawn_main)."""
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-            cmdline = (entry / 'cmdline').read_bytes().replace(b'\0', b' ')
-        except OSError:
-            continue
-        if int(stat.rsplit(')', 1)[1].split()[1]) == pid and b'spawn_main' in cmdline:
-            return int(entry.name)
-    raise AssertionError(f'no pipeline child process under {pid}')
+def _parent_of(pid: int) -> int:
+    """The parent process id of a live process (from /proc)."""
+    return int((Path('/proc') / str(pid) / 'stat').read_text().rsplit(')', 1)[1].split()[1])
 
 
 def test_kill_9_of_the_pipeline_child_loses_no_stroke():
@@ -280,8 +270,11 @@ def test_kill_9_of_the_pipeline_child_loses_no_stroke():
     own process, reports every stroke once, and says so in its log and /diagnostics."""
     rig = PredictorRig()
     try:
-        assert rig.diagnostics()['impact_predictor: processing']['values']['pipeline_in_child_process'] == 'True'
-        os.kill(_pipeline_child_of(rig.node.proc.pid), signal.SIGKILL)
+        before = rig.diagnostics()['impact_predictor: processing']['values']
+        assert before['pipeline_in_child_process'] == 'True'
+        child, helper = int(before['pipeline_child_pid']), int(before['prediction_helper_pid'])
+        assert _parent_of(child) == rig.node.proc.pid and _parent_of(helper) == rig.node.proc.pid
+        os.kill(child, signal.SIGKILL)
         blocks, truth = F.segment(0)
         rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
         events = rig.wait_events(len(truth), timeout=90.0)
@@ -292,6 +285,7 @@ def test_kill_9_of_the_pipeline_child_loses_no_stroke():
     one_each(events, truth)
     assert all(e['prediction'] is not None for e in events)
     assert values['pipeline_in_child_process'] == 'False' and 'ChildProcessError' in values['child_process_failure']
+    assert values['pipeline_child_pid'] == '' and values['prediction_helper_pid'] == ''
     assert values['processing_errors'] == '0' and values['early_estimates_used'] == str(len(truth))
     assert code == 0 and 'no child process for the pipeline' in err, err
 
