@@ -36,6 +36,7 @@ from typing import Callable, Optional
 from racket_impact_ros.gc_freeze import freeze_startup_objects
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.prediction_helper import PredictionHelper, start_helper_process
+from racket_impact_ros.process_stop import stop_over_pipe
 from racket_impact_ros.signal.detect import DetectorConfig
 
 #: Longest wait (s) for the child to end at ``close`` before it is terminated.
@@ -169,17 +170,7 @@ class PipelineProcess:
         with self._lock:
             conn, process = self._conn, self._process
             self._conn = self._process = None
-        if conn is not None:
-            try:
-                conn.send(None)
-            except (OSError, ValueError):
-                pass
-            conn.close()
-        if process is not None:
-            process.join(CLOSE_TIMEOUT_S)
-            if process.is_alive():
-                process.terminate()
-                process.join(5.0)
+        stop_over_pipe(conn, process, CLOSE_TIMEOUT_S)
         self._end_helper()
 
     def _end_helper(self) -> None:

@@ -24,6 +24,7 @@ from typing import Callable, Optional, Tuple
 
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.prediction_points import SigmaPoints, sigma_points
+from racket_impact_ros.process_stop import stop_over_pipe
 
 #: Longest wait (s) for the helper to build its predictor, and for it to end at ``close``.
 START_TIMEOUT_S = 60.0
@@ -156,17 +157,7 @@ class PredictionHelper:
         """Stop the helper."""
         conn, process = self._conn, self._process
         self._conn = self._process = None
-        if conn is not None:
-            try:
-                conn.send(None)
-            except (OSError, ValueError):
-                pass
-            conn.close()
-        if process is not None:
-            process.join(CLOSE_TIMEOUT_S)
-            if process.is_alive():
-                process.terminate()
-                process.join(CLOSE_TIMEOUT_S)
+        stop_over_pipe(conn, process, CLOSE_TIMEOUT_S)
 
     def _give_up(self, exc) -> None:
         reason = f'{type(exc).__name__}: {exc}'

@@ -6,6 +6,7 @@ import signal
 import numpy as np
 import pytest
 
+from event_helpers import untimed
 from racket_impact_ros.pipeline import ImpactPipeline, TruthIndex
 from racket_impact_ros.pipeline_process import PipelineProcess
 from racket_impact_ros.signal.detect import stream_blocks
@@ -39,12 +40,6 @@ def child(pipeline):
     stages.close()
 
 
-def _untimed(event):
-    event = dict(event, processing_time_s=None)
-    event['estimate'] = dict(event['estimate'], elapsed_s=None)
-    return event
-
-
 def test_the_child_gives_the_records_of_the_calling_process(capfd, child, pipeline, windows):
     """... with the estimate stage's predictions made in the prediction helper process."""
     assert child.in_child and child.failed is None
@@ -53,7 +48,7 @@ def test_the_child_gives_the_records_of_the_calling_process(capfd, child, pipeli
     for e, w in zip(early, whole):
         remote = child.process(w, truth.match(w.onset_ns), child.estimate_window(e))
         local = pipeline.process(w, truth.match(w.onset_ns), pipeline.estimate_window(e))
-        assert _untimed(remote.event) == _untimed(local.event)
+        assert untimed(remote.event) == untimed(local.event)
         assert remote.event['prediction_at_truth'] is not None
         for sensor, wave in remote.waveforms.items():
             np.testing.assert_array_equal(wave['predicted'], local.waveforms[sensor]['predicted'])
@@ -90,7 +85,7 @@ def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windo
     result = child.process(whole[0])
     assert not child.in_child and 'ChildProcessError' in child.failed and child.pid is None
     assert not _alive(helper) and child.helper_pid is None    # it ended with the child
-    assert _untimed(result.event) == _untimed(pipeline.process(whole[0]).event)
+    assert untimed(result.event) == untimed(pipeline.process(whole[0]).event)
     assert child.estimate_window(early[1]).estimate.ok      # and so on, in this process
 
 

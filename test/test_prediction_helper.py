@@ -7,6 +7,7 @@ import signal
 import numpy as np
 import pytest
 
+from event_helpers import untimed
 from racket_impact_ros.pipeline import ImpactPipeline
 from racket_impact_ros.prediction_helper import PredictionHelper
 from racket_impact_ros.prediction_points import sigma_points, sigma_steps
@@ -24,12 +25,6 @@ def helper(pipeline):
     stages.failures = failures
     yield stages
     stages.close()
-
-
-def _untimed(event):
-    event = dict(event, processing_time_s=None)
-    event['estimate'] = dict(event['estimate'], elapsed_s=None)
-    return event
 
 
 def test_the_helper_makes_the_predictions_made_in_turn(helper, pipeline):
@@ -67,7 +62,7 @@ def test_the_stage_hands_the_solution_over_before_the_consistency_refits(pipelin
     x, v, steps = calls[0]
     assert (x, v) == (estimate['location_m'], estimate['relative_speed_mps'])
     assert steps[0] < 0.5 * estimate['location_sigma_m'] or steps[0] == 1e-3   # before the inflation
-    assert _untimed(staged.event) == _untimed(alone.event)
+    assert untimed(staged.event) == untimed(alone.event)
     assert 'statistical_covariance' not in estimate
 
 
@@ -80,7 +75,7 @@ def test_a_killed_helper_is_given_up_and_the_pipeline_predicts_itself(helper, pi
     assert not helper.submit(0.5, 30.0, (0.002, 0.3))
     third = pipeline.warm_up()
     assert len(helper.failures) == 1
-    assert _untimed(first.event) == _untimed(second.event) == _untimed(third.event)
+    assert untimed(first.event) == untimed(second.event) == untimed(third.event)
     assert first.event['prediction_sigma'] is not None
 
 
