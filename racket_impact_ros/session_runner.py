@@ -123,11 +123,14 @@ def _check(processes: Dict[str, subprocess.Popen], params_file: Optional[str]) -
             raise RuntimeError(f'{name} exited with code {code}')
 
 
-def _stop(processes: Dict[str, subprocess.Popen]) -> Dict[str, int]:
-    """SIGINT every still-running process, wait, then kill stragglers; exit codes."""
+def _stop(processes: Dict[str, subprocess.Popen], signum: int = signal.SIGINT) -> Dict[str, int]:
+    """Send ``signum`` (SIGINT: the nodes' orderly shutdown) to every still-running process,
+    wait, then kill stragglers; exit codes. A session aborted at start uses SIGTERM: a node
+    still importing its modules then ends silently, where SIGINT would make it print a
+    KeyboardInterrupt traceback into the one-line error (the nodes handle both alike once up)."""
     for proc in processes.values():
         if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(signum)
     deadline = time.monotonic() + STOP_TIMEOUT_S
     codes = {}
     for name, proc in processes.items():
@@ -249,7 +252,7 @@ def run_session(spec: SessionSpec) -> int:
         interrupted = True
         print('\ninterrupted: stopping the session', file=sys.stderr)
     except StartError:
-        _stop(processes)
+        _stop(processes, signal.SIGTERM)
         listener.close()
         raise
     except RuntimeError as exc:
