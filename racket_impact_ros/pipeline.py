@@ -31,10 +31,10 @@ from racket_impact_ros import config
 from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
+from racket_impact_ros.prediction_points import (SigmaPoints, prediction_at, prediction_record, sigma_of, sigma_points,
+                                                 sigma_steps)
 from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, SensorWindow,
                                              stream_blocks)
-from racket_impact_ros.prediction_points import (SIGMA_KEYS, SigmaPoints, prediction_at, prediction_record,  # noqa: F401
-                                                 sigma_of, sigma_points, sigma_steps)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 

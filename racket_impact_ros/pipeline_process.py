@@ -176,11 +176,7 @@ class PipelineProcess:
     def _end_helper(self) -> None:
         """Wait for the helper, which ends when the child does (end of file on its pipe)."""
         helper, self._helper = self._helper, None
-        if helper is not None and helper.pid is not None:
-            helper.join(HELPER_END_TIMEOUT_S)
-            if helper.is_alive():
-                helper.kill()
-                helper.join(5.0)
+        stop_over_pipe(None, helper, HELPER_END_TIMEOUT_S)
 
     def _call(self, name: str, local, *args):
         with self._lock:

@@ -84,7 +84,7 @@ class PredictionHelper:
         self._process = process
         self._ready = False
         self._start_timeout_s = float(start_timeout_s)
-        self._pending: Optional[Tuple[float, float, Optional[Tuple[float, float]]]] = None
+        self._pending = False   # a request sent whose reply is not read yet
 
     @classmethod
     def spawn(cls, objects: dict, support: str, **kwargs) -> 'PredictionHelper':
@@ -130,22 +130,22 @@ class PredictionHelper:
         False when the helper is unavailable (nothing was started)."""
         if not self.wait_ready():
             return False
-        if self._pending is not None:
+        if self._pending:
             self.collect()   # an uncollected request: drain it, the pipe carries one at a time
         try:
             self._conn.send((float(location_m), float(relative_speed_mps), steps))
         except (OSError, ValueError) as exc:
             self._give_up(exc)
             return False
-        self._pending = (float(location_m), float(relative_speed_mps), steps)
+        self._pending = True
         return True
 
     def collect(self) -> Optional[SigmaPoints]:
         """The submitted request's SigmaPoints (waiting for them); None when nothing is pending,
         the predictions raised, or the helper is gone (it is then given up)."""
-        if self._pending is None or self._conn is None:
+        if not self._pending or self._conn is None:
             return None
-        self._pending = None
+        self._pending = False
         try:
             status, payload = self._conn.recv()
         except (EOFError, OSError, ValueError) as exc:
@@ -165,7 +165,7 @@ class PredictionHelper:
         self.failed = reason
         conn, process = self._conn, self._process
         self._conn = self._process = None
-        self._pending = None
+        self._pending = False
         if conn is not None:
             conn.close()
         if process is not None:

@@ -195,7 +195,7 @@ def test_an_early_estimate_of_other_samples_is_not_used(live, pipeline):
 def test_prediction_sigma_matches_monte_carlo_over_the_estimate_covariance(pipeline):
     """The record's prediction_sigma (linear propagation by central differences) against the
     spread of predictions at (location, speed) drawn from the same covariance."""
-    from racket_impact_ros.pipeline import SIGMA_KEYS
+    from racket_impact_ros.prediction_points import SIGMA_KEYS
     from racket_impact_ros.signal.inverse import Estimate
     cov = np.diag([0.004 ** 2, 0.6 ** 2, 1e-8])
     estimate = Estimate(0.57, 0.004, 31.0, 0.6, 0.0, 1e-4, {}, cov, True, 1, 'test')

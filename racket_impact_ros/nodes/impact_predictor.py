@@ -218,17 +218,16 @@ class ImpactPredictor(Node):
         status = DiagnosticStatus(name='impact_predictor: processing', hardware_id='impact_predictor',
                                   level=DiagnosticStatus.WARN if errors else DiagnosticStatus.OK,
                                   message=f'{errors} impacts failed to process' if errors else 'ok')
+        child = self.child if self.child and self.child.in_child else None   # its process ids, when it runs
         status.values = [KeyValue(key='events', value=str(self.events)),
                          KeyValue(key='impacts_pending', value=str(stats['impacts_pending'] + self.worker.outstanding)),
                          KeyValue(key='processing_errors', value=str(errors)),
                          KeyValue(key='early_estimates_used', value=str(self.worker.prepared_used)),
                          KeyValue(key='early_estimate_errors', value=str(self.worker.prepare_errors)),
-                         KeyValue(key='pipeline_in_child_process', value=str(bool(self.child and self.child.in_child))),
+                         KeyValue(key='pipeline_in_child_process', value=str(child is not None)),
                          KeyValue(key='child_process_failure', value=(self.child.failed or '') if self.child else ''),
-                         KeyValue(key='pipeline_child_pid', value=_pid_text(self.child.pid if self.child and self.child.in_child else None)),
-                         KeyValue(key='prediction_helper_pid',
-                                  value=_pid_text(self.child.helper_pid
-                                                  if self.child and self.child.in_child else None))]
+                         KeyValue(key='pipeline_child_pid', value=_pid_text(child and child.pid)),
+                         KeyValue(key='prediction_helper_pid', value=_pid_text(child and child.helper_pid))]
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),

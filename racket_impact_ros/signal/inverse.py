@@ -830,7 +830,6 @@ class ImpactEstimator:
         self._inv_dt = 1.0 / self._dt
         # cubic Lagrange denominators per bracket start
         un = self._u_list
-        self._node_idx = [np.arange(i0, i0 + 4) for i0 in range(len(un) - 3)]
         self._lag_den = [[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a) for a in range(4)]
                          for i0 in range(len(un) - 3)]
 
@@ -1561,6 +1560,34 @@ class ImpactEstimator:
                     inconsistent = True
         return dict(systematic_var=[float(np.mean(e)) if e else 0.0 for e in excess], inconsistent=inconsistent)
 
+    def _nuisance_report(self, preps: List[_Prep], theta: np.ndarray, cov_all: np.ndarray,
+                         prior: Dict[int, float], flags: List[str]) -> Dict[str, float]:
+        """``Estimate.nuisance``: each fitted nuisance and its sigma (the sensors' gains and
+        modal scales as factors with the sigma of their log); a value fitted beyond 2.5 prior
+        sigmas -- the model does not describe this sensor's response: a frame hit, a loose
+        mount, a wrong racket -- adds ``<name>_off_prior[:<sensor>]`` to ``flags``."""
+        def sd(k: int) -> float:
+            return float(math.sqrt(cov_all[k, k])) if np.isfinite(cov_all[k, k]) else math.inf
+
+        ns = len(preps)
+        out: Dict[str, float] = {}
+        if self.fit_time_scale:
+            out['time_scale'], out['time_scale_sigma'] = float(theta[3]), sd(3)
+        if 4 in prior:
+            out['contact_time_scale'], out['contact_time_scale_sigma'] = float(theta[4]), sd(4)
+        for i, p in enumerate(preps):
+            for k, label in ((5 + i, 'gain'), (5 + ns + i, 'modal_scale')):
+                if k in prior:
+                    out[f'{label}:{p.name}'], out[f'ln_{label}_sigma:{p.name}'] = float(math.exp(theta[k])), sd(k)
+                    if abs(theta[k]) > 2.5 * prior[k]:
+                        flags.append(f'{label}_off_prior:{p.name}')
+        k = 5 + 2 * ns
+        if k in prior:
+            out['modal_location_shift_m'], out['modal_location_shift_sigma_m'] = float(theta[k]), sd(k)
+            if abs(theta[k]) > 2.5 * prior[k]:
+                flags.append('modal_location_shift_off_prior')
+        return out
+
     def _fit(self, preps: List[_Prep], flags: List[str], start: float,
              on_solution: Optional[SolutionCallback] = None) -> Estimate:
         sigma0 = {p.name: self._initial_sigma(p) for p in preps}
@@ -1677,33 +1704,7 @@ class ImpactEstimator:
             if st['rel'] > self.high_residual_fraction:
                 flags.append('high_residual')
                 break
-        nuisance = {}
-        if self.fit_time_scale:
-            nuisance['time_scale'] = float(theta[3])
-            nuisance['time_scale_sigma'] = float(math.sqrt(cov_all[3, 3])) if np.isfinite(cov_all[3, 3]) else math.inf
-        if 4 in prior:
-            nuisance['contact_time_scale'] = float(theta[4])
-            nuisance['contact_time_scale_sigma'] = float(math.sqrt(cov_all[4, 4])) \
-                if np.isfinite(cov_all[4, 4]) else math.inf
-        ns = len(preps)
-        for i, p in enumerate(preps):
-            for k, label in ((5 + i, 'gain'), (5 + ns + i, 'modal_scale')):
-                if k not in prior:
-                    continue
-                nuisance[f'{label}:{p.name}'] = float(math.exp(theta[k]))
-                nuisance[f'ln_{label}_sigma:{p.name}'] = float(math.sqrt(cov_all[k, k])) \
-                    if np.isfinite(cov_all[k, k]) else math.inf
-                # fitted far outside its prior: the model does not describe this
-                # sensor's response (a frame hit, a loose mount, a wrong racket)
-                if abs(theta[k]) > 2.5 * prior[k]:
-                    flags.append(f'{label}_off_prior:{p.name}')
-        k = 5 + 2 * ns
-        if k in prior:
-            nuisance['modal_location_shift_m'] = float(theta[k])
-            nuisance['modal_location_shift_sigma_m'] = float(math.sqrt(cov_all[k, k])) \
-                if np.isfinite(cov_all[k, k]) else math.inf
-            if abs(theta[k]) > 2.5 * prior[k]:
-                flags.append('modal_location_shift_off_prior')
+        nuisance = self._nuisance_report(preps, theta, cov_all, prior, flags)
         dof_tot = sum(st['dof'] for st in stats.values())
         chi2 = sum(st['rss'] / sigma[n] ** 2 for n, st in stats.items()) / max(dof_tot, 1)
         residual_rms = {s: math.nan for s in self.sensors}
