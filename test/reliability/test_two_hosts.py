@@ -276,12 +276,12 @@ def test_session_across_two_hosts_with_packet_loss(sessions, capsys):
     assert dropped > 0.3 * LOSS * seen, result['counters']  # and about at the configured rate
 
 
-@pytest.mark.xfail(strict=False, reason='impact_predictor holds an impact at most truth_wait_s (0.5 s) for its '
-                   'truth record; across the link the truth record (a lone message on its writer) is often '
-                   'lost in the receiving socket (UDP RcvbufErrors) and repaired only by the next heartbeat, '
-                   'later than that, so some events go out without truth')
 @pytest.mark.parametrize('name', ['clean', 'lossy'])
 def test_events_carry_their_truth(sessions, name):
+    """The predictor holds an impact up to truth_wait_s (2 s) for its truth record, a lone
+    message on its writer: a lost datagram of it is repaired at the writer's next heartbeat,
+    100 ms with accel_stream's Fast DDS profile (Fast DDS's default, 3 s, outlasts the hold;
+    docs/two_hosts.md, finding 3)."""
     _, truth = expected_session(SESSION['strokes'], SESSION['seed'])
     attached = sorted((e.get('truth') or {}).get('stroke_index', -1) for e in sessions[name]['events'])
     assert attached == [r['stroke_index'] for r in truth], f'truth attached by the predictor: {attached}'
