@@ -103,6 +103,7 @@ _RANGES = {
     'onset_lookahead_s': (0.0005, 0.02),
     'contact_time_s': (0.0005, 0.05),
     'process_interval_s': (0.0, 1.0),
+    'idle_process_interval_s': (0.0, 1.0),
     'bridge_gap_s': (0.0, 1.0),
     'early_post_s': (0.0, 2.0),
 }
@@ -150,6 +151,11 @@ class DetectorConfig:
     onset_lookahead_s: float = 0.003
     contact_time_s: float = 0.0045
     process_interval_s: float = 0.01
+    #: the same while no impact is pending (no trigger being resolved): a trigger is then found at
+    #: most about this long after its sample arrived, which with 10 ms blocks is still before an
+    #: early window's horizon (``early_post_s``, 22.55 ms in the node); below process_interval_s
+    #: counts as process_interval_s
+    idle_process_interval_s: float = 0.02
     bridge_gap_s: float = 0.1
     #: > 0: also hand out early windows, [onset - pre_trigger_s, onset + early_post_s], as soon as
     #: every sensor's data reach their end (``ImpactDetector.take_early``); 0: none
@@ -596,6 +602,8 @@ class ImpactDetector:
         self._processed_at: Optional[Tuple[int, int]] = None   # (newest, lowest) pushed at the last processing
         # 90 %: block stamps jitter, a 10 ms block may advance the input by a hair less than 10 ms
         self._interval = int(round(0.9 * cfg.process_interval_s * 1e9))
+        self._idle_interval = max(self._interval, int(round(0.9 * cfg.idle_process_interval_s * 1e9)))
+        self.processing_passes = 0
         self.unknown_sensor_blocks = 0
         self.invalid_blocks = 0
         self.fallback_used = 0
@@ -639,15 +647,17 @@ class ImpactDetector:
         """Impacts whose windows have closed on every present sensor (or timed out).
 
         New samples are processed once the input has advanced by about
-        ``process_interval_s`` since the last processing, on its newest sensor or on its
-        most lagging one (bounds the per-message cost of 1-sample Imu streams; the
-        lagging sensor's block is the one that completes a window, so it is processed
-        when it arrives, not a block later).
+        ``process_interval_s`` since the last processing (``idle_process_interval_s``
+        while no impact is pending), on its newest sensor or on its most lagging one
+        (bounds the per-message cost of 1-sample Imu streams, and of 10 ms blocks between
+        impacts; the lagging sensor's block is the one that completes a window, so it is
+        processed when it arrives, not a block later).
         """
+        interval = self._interval if self._cands else self._idle_interval
         if self._newest_pushed is not None and (
                 self._processed_at is None or now_ns is not None or
-                self._newest_pushed - self._processed_at[0] >= self._interval or
-                not 0 <= min(self._pushed.values()) - self._processed_at[1] < self._interval):
+                self._newest_pushed - self._processed_at[0] >= interval or
+                not 0 <= min(self._pushed.values()) - self._processed_at[1] < interval):
             self._process(False)
         if self._ready or self._cands:
             self._advance(now_ns)
@@ -678,6 +688,7 @@ class ImpactDetector:
             'sensors': {s: b.stats(clock).as_dict() for s, b in self.buffers.items()},
             'impacts_emitted': self.emitted,
             'impacts_pending': sum(1 for c in self._cands if not c.dropped),
+            'processing_passes': self.processing_passes,
             'fallback_used': self.fallback_used,
             'fallback_suppressed': self.fallback_suppressed,
             'late_primary_suppressed': self.late_primary_suppressed,
@@ -720,6 +731,7 @@ class ImpactDetector:
         return min(lasts) if lasts else self._clock
 
     def _process(self, final: bool) -> None:
+        self.processing_passes += 1
         if self._newest_pushed is not None:
             self._processed_at = (self._newest_pushed, min(self._pushed.values()))
         for s, buf in self.buffers.items():

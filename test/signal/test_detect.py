@@ -101,6 +101,34 @@ def test_windows_come_out_with_the_block_that_completes_them(lab):
     assert checked >= 8
 
 
+def _emissions(streams, cfg):
+    """Polling after every 10 ms block: (block index, onset ns, kind) of every early and
+    whole window, and the detector."""
+    det = ImpactDetector(cfg)
+    out = []
+    for i, block in enumerate(stream_blocks(streams, 0.01)):
+        det.push(block)
+        out += [(i, w.onset_ns, 'whole') for w in det.poll()] + [(i, e.onset_ns, 'early') for e in det.take_early()]
+    return out, det
+
+
+def test_idle_processing_interval_delays_no_window(lab):
+    """Between impacts the node's 10 ms blocks are processed every 20 ms of stream
+    (``idle_process_interval_s``): about half the passes, and every early window (at the
+    node's 22.55 ms horizon) and whole window still comes out of the same block as when
+    every block is processed."""
+    streams = {k: SensorStream(v.sensor, v.frame_id, v.times_ns[:int(20e3 * 20)], v.accel[:int(20e3 * 20)],
+                               v.sample_rate_hz) for k, v in lab.streams.items()}
+    every_block = DetectorConfig(clock='watermark', early_post_s=0.02255, idle_process_interval_s=0.0)
+    idle = dataclasses.replace(every_block, idle_process_interval_s=DetectorConfig().idle_process_interval_s)
+    ref, det_ref = _emissions(streams, every_block)
+    got, det = _emissions(streams, idle)
+    assert sum(kind == 'early' for _, _, kind in ref) >= 6
+    assert [(i, kind) for i, _, kind in got] == [(i, kind) for i, _, kind in ref]
+    np.testing.assert_allclose([o for _, o, _ in got], [o for _, o, _ in ref], rtol=0, atol=3)
+    assert det.stats()['processing_passes'] < 0.65 * det_ref.stats()['processing_passes']
+
+
 @pytest.mark.parametrize('rate', [500.0, 1000.0, 50000.0])
 def test_other_rates(rate):
     rng = np.random.default_rng(int(rate))
