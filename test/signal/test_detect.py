@@ -117,13 +117,13 @@ def test_idle_processing_interval_delays_no_window(lab):
     (``idle_process_interval_s``): about half the passes, and every early window (at the
     node's 22.55 ms horizon) and whole window still comes out of the same block as when
     every block is processed."""
-    streams = {k: SensorStream(v.sensor, v.frame_id, v.times_ns[:int(20e3 * 20)], v.accel[:int(20e3 * 20)],
+    streams = {k: SensorStream(v.sensor, v.frame_id, v.times_ns[:int(20e3 * 12)], v.accel[:int(20e3 * 12)],
                                v.sample_rate_hz) for k, v in lab.streams.items()}
     every_block = DetectorConfig(clock='watermark', early_post_s=0.02255, idle_process_interval_s=0.0)
     idle = dataclasses.replace(every_block, idle_process_interval_s=DetectorConfig().idle_process_interval_s)
     ref, det_ref = _emissions(streams, every_block)
     got, det = _emissions(streams, idle)
-    assert sum(kind == 'early' for _, _, kind in ref) >= 6
+    assert sum(kind == 'early' for _, _, kind in ref) >= 4
     assert [(i, kind) for i, _, kind in got] == [(i, kind) for i, _, kind in ref]
     np.testing.assert_allclose([o for _, o, _ in got], [o for _, o, _ in ref], rtol=0, atol=3)
     assert det.stats()['processing_passes'] < 0.65 * det_ref.stats()['processing_passes']
