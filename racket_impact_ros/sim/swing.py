@@ -22,7 +22,8 @@ class SwingTrack:
     def __init__(self, impacts: Sequence[Tuple[float, float]], model: SwingModel, duration_s: float, seed: int):
         """impacts: (impact time s, angular velocity at impact rad/s) per stroke."""
         self.model = model
-        self.impacts = [(float(t), float(w)) for t, w in impacts]
+        self.impacts = sorted((float(t), float(w)) for t, w in impacts)
+        self._impact_times_s = np.array([t for t, _ in self.impacts], dtype=float)
         tf, td = model.forward_swing_s, model.follow_through_s
         keys = {0.0: 0.4}
         for t, _ in self.impacts:
@@ -41,12 +42,24 @@ class SwingTrack:
         self._idle_p = rng.uniform(0, 2 * np.pi, (3, 3))
         self._idle_a = model.idle_motion_mps2 * np.sqrt(2.0 / 3.0)
 
+    def _impacts_near(self, t: np.ndarray) -> Sequence[Tuple[float, float]]:
+        """The strokes whose forward swing or follow-through overlaps the times ``t`` (s); the
+        others contribute exactly nothing to them (a chunk's cost must not grow with the
+        session's number of strokes)."""
+        if t.size == 0:
+            return []
+        tf, td = self.model.forward_swing_s, self.model.follow_through_s
+        i0 = int(np.searchsorted(self._impact_times_s, float(t.min()) - td, side='left'))
+        i1 = int(np.searchsorted(self._impact_times_s, float(t.max()) + tf, side='right'))
+        return self.impacts[i0:i1]
+
     def omega_alpha(self, t: np.ndarray):
+        """Angular velocity (rad/s) and acceleration (rad/s^2) of the swing at times ``t`` (s)."""
         t = np.asarray(t, dtype=float)
         w = np.zeros_like(t)
         a = np.zeros_like(t)
         tf, td = self.model.forward_swing_s, self.model.follow_through_s
-        for ti, wi in self.impacts:
+        for ti, wi in self._impacts_near(t):
             f = (t >= ti - tf) & (t < ti)
             u = (t[f] - (ti - tf)) / tf
             w[f] += wi * 0.5 * (1 - np.cos(np.pi * u))
