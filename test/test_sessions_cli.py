@@ -14,6 +14,11 @@ from pathlib import Path
 
 import pytest
 
+from racket_impact_ros import cli
+from racket_impact_ros.bag.reader import open_bag
+from racket_impact_ros.bag.writer import BagWriter
+from racket_impact_ros.streams import SENSOR_TOPICS
+
 REPO = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, '-m', 'racket_impact_ros.cli']
 
@@ -53,9 +58,33 @@ def test_live_session_summary_matches_session_folder(tmp_path):
         assert '/racket/grip/accel' in rec.topics
 
 
+RENAMED = {'grip': '/lab/handle_accel', 'wrist': '/lab/sensor_2', 'elbow': '/lab/sensor_3'}
+
+
+def renamed_copy(bag: Path, path: Path) -> Path:
+    """``bag`` rewritten with its sensor topics under names that do not say which sensor they are
+    (RENAMED), as a lab's own recorder might name them; the messages are the same bytes."""
+    with open_bag(bag) as source:
+        rename = {SENSOR_TOPICS[sensor]: topic for sensor, topic in RENAMED.items()}
+        with BagWriter(path, 'mcap') as writer:
+            for name, info in source.topics.items():
+                writer.add_topic(rename.get(name, name), info.type)
+            for topic, _type, stamp, raw in source.iter_raw():
+                writer.write(rename.get(topic, topic), stamp, raw)
+    return path
+
+
+def map_args() -> list:
+    return [arg for sensor, topic in RENAMED.items() for arg in ('--map', f'{sensor}={topic}')]
+
+
 def test_replay_equals_offline_analyze(tmp_path):
+    """The corpus bag replayed through the nodes (from a copy whose topics are found with --map,
+    which accel_stream's bag_<sensor>_topic parameters carry) and analysed offline: the same events."""
     bag = REPO / 'bags' / 'clean_centre_mcap'
-    live = run_cli(['replay', str(bag), '--rate', '2', '--out', str(tmp_path / 'replay'), '--no-plots'])
+    renamed = renamed_copy(bag, tmp_path / 'renamed')
+    live = run_cli(['replay', str(renamed), *map_args(), '--rate', '2', '--out', str(tmp_path / 'replay'),
+                    '--no-plots'])
     assert live.returncode == 0, live.stderr
     offline = run_cli(['analyze', str(bag), '--out', str(tmp_path / 'offline'), '--no-plots'])
     assert offline.returncode == 0, offline.stderr
@@ -85,9 +114,34 @@ def test_replay_equals_offline_analyze(tmp_path):
     assert len(rows_live) == len(rows_offline)
 
 
+def test_analyze_finds_renamed_topics_with_map(tmp_path, capsys):
+    """A bag whose sensor topics are not named after the sensors: analyze says so in one line,
+    and with --map it gives the events of the same bag under the standard names."""
+    bag = REPO / 'bags' / 'clean_centre_mcap'
+    renamed = renamed_copy(bag, tmp_path / 'renamed')
+    assert cli.main(['analyze', str(renamed), '--out', str(tmp_path / 'unmapped'), '--no-plots', '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'no accelerometer topics' in err[0], err
+    for folder, source, extra in (('mapped', renamed, map_args()), ('named', bag, [])):
+        assert cli.main(['analyze', str(source), *extra, '--out', str(tmp_path / folder), '--no-plots',
+                         '--quiet']) == 0
+    capsys.readouterr()
+
+    def events(folder):
+        return [json.loads(line) for line in (tmp_path / folder / 'events.jsonl').read_text().splitlines()]
+
+    mapped, named = events('mapped'), events('named')
+    assert len(mapped) == len(named) >= 3
+    for a, b in zip(mapped, named):
+        assert (a['onset_ns'], a['flags'], a['estimate']['location_m']) == \
+            (b['onset_ns'], b['flags'], b['estimate']['location_m'])
+
+
 @pytest.mark.parametrize('args, words', [
     (['replay', '/nonexistent/bag'], ['nonexistent']),
     (['analyze', '/nonexistent/bag', '--out', '/tmp/never'], ['nonexistent']),
+    (['analyze', 'bags/clean_centre_mcap', '--out', '/tmp/never', '--map', 'racket=/x'], ['--map', 'racket']),
+    (['replay', 'bags/clean_centre_mcap', '--map', 'grip'], ['--map', 'SENSOR=TOPIC']),
     (['live', '--strokes', '0'], ['--strokes']),
     (['predict', '--ball-speed', '-3', '--racket-speed', '0', '--location', '0.5'], ['speed']),
 ])

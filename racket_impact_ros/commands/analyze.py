@@ -4,9 +4,10 @@ from __future__ import annotations
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Dict
 
 from racket_impact_ros.bag.reader import BagError
-from racket_impact_ros.commands.common import add_preset_arguments, presets_from
+from racket_impact_ros.commands.common import add_map_argument, add_preset_arguments, mapping_from, presets_from
 from racket_impact_ros.report import impact_line
 
 
@@ -19,14 +20,15 @@ def register(subparsers) -> None:
     parser.add_argument('--no-plots', action='store_true', help='skip PNG plots')
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='derived bag storage')
     parser.add_argument('--quiet', action='store_true', help='no per-impact lines')
+    add_map_argument(parser)
     add_preset_arguments(parser)
     parser.set_defaults(func=run)
 
 
-def _one(bag: str, out: str, presets, plots: bool, storage: str):
+def _one(bag: str, out: str, presets, plots: bool, storage: str, mapping: Dict[str, str]):
     from racket_impact_ros.offline import analyze_bag
 
-    return analyze_bag(bag, out, presets, plots=plots, storage=storage)
+    return analyze_bag(bag, out, presets, plots=plots, mapping=mapping or None, storage=storage)
 
 
 def _progress(done: int, total: int) -> None:
@@ -38,6 +40,7 @@ def _progress(done: int, total: int) -> None:
 def run(args) -> int:
     """Analyse every bag; print per-impact lines and a summary per bag."""
     presets = presets_from(args)
+    mapping = mapping_from(args)
     out = Path(args.out)
     bags = [str(b) for b in args.bags]
     targets = [str(out)] if len(bags) == 1 else [str(out / Path(b).name) for b in bags]
@@ -45,14 +48,14 @@ def run(args) -> int:
     results = []
     if len(bags) == 1:
         try:
-            results.append(_one(bags[0], targets[0], presets, not args.no_plots, args.storage))
+            results.append(_one(bags[0], targets[0], presets, not args.no_plots, args.storage, mapping))
         except BagError as exc:
             print(f'racket-impact analyze: error: {exc}', file=sys.stderr)
             return 2
     else:
         jobs = args.jobs or None
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_one, b, t, presets, not args.no_plots, args.storage): b
+            futures = {pool.submit(_one, b, t, presets, not args.no_plots, args.storage, mapping): b
                        for b, t in zip(bags, targets)}
             _progress(0, len(bags))
             for count, future in enumerate(as_completed(futures), start=1):

@@ -13,6 +13,7 @@ import argparse
 import sys
 
 from racket_impact_ros.bag.reader import BagError, open_bag
+from racket_impact_ros.commands.common import add_map_argument, mapping_from
 
 
 def register(subparsers) -> None:
@@ -20,8 +21,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser('info', help='summarise a rosbag2 bag (topics, counts, rates, strokes)',
                               description=__doc__.splitlines()[0])
     p.add_argument('bag', help='rosbag2 bag directory (sqlite3 or mcap), or a segmented recording directory')
-    p.add_argument('--map', action='append', default=[], metavar='SENSOR=TOPIC',
-                   help='sensor topic for bags named differently (repeatable), e.g. grip=/imu/handle')
+    add_map_argument(p)
     p.add_argument('--strict', action='store_true', help='treat message count mismatches as errors')
     p.add_argument('--recover', action='store_true',
                    help='also read mcap files without a valid footer (writer killed before close)')
@@ -44,12 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    mapping = {}
-    for item in args.map:
-        sensor, sep, topic = item.partition('=')
-        if not sep or not sensor or not topic:
-            raise BagError(f'--map expects SENSOR=TOPIC, got {item!r}')
-        mapping[sensor.strip()] = topic.strip()
+    mapping = mapping_from(args)
     out = _Lines()
     with open_bag(args.bag, strict=args.strict, recover=args.recover, allow_empty=args.any) as bag:
         bag.count_messages()

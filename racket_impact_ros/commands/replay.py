@@ -6,6 +6,7 @@ from pathlib import Path
 
 from racket_impact_ros.bag.reader import BagError, open_bag
 from racket_impact_ros.errors import UserError
+from racket_impact_ros.commands.common import add_map_argument, mapping_from
 from racket_impact_ros.commands.live import add_session_arguments, common_spec
 from racket_impact_ros.session_runner import run_session
 
@@ -17,6 +18,7 @@ def register(subparsers) -> None:
     parser.add_argument('--rate', type=float, default=1.0, help='replay rate factor (0.1 to 100; 0 = fast)')
     parser.add_argument('--start', type=float, default=0.0, help='start offset into the bag (s)')
     parser.add_argument('--duration', type=float, default=0.0, help='replay at most this long (s)')
+    add_map_argument(parser)
     add_session_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -25,9 +27,10 @@ def run(args) -> int:
     """Check the bag, then run the session with the bag as source."""
     if not (args.rate == 0.0 or 0.1 <= args.rate <= 100.0):
         raise UserError(f'--rate must be 0 (as fast as possible) or in [0.1, 100], got {args.rate}')
+    mapping = mapping_from(args)
     try:
         with open_bag(args.bag) as bag:
-            topics = bag.sensor_topics()
+            topics = bag.sensor_topics(mapping or None)
             encodings = {sensor: bag.topics[topic].encoding for sensor, topic in topics.items()}
             incomplete = bag.incomplete
             for warning in bag.warnings:
@@ -36,7 +39,8 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     spec = common_spec(args, 'bag')
     spec.stream_params = {'source': 'bag', 'bag_path': str(Path(args.bag).resolve()), 'rate_factor': args.rate,
-                          'start_offset_s': args.start, 'duration_s': args.duration}
+                          'start_offset_s': args.start, 'duration_s': args.duration,
+                          **{f'bag_{sensor}_topic': topic for sensor, topic in mapping.items()}}
     for sensor, encoding in encodings.items():
         spec.impact_params[f'{sensor}_encoding'] = encoding
         spec.report_params[f'{sensor}_encoding'] = encoding
