@@ -5,9 +5,9 @@ import sys
 from pathlib import Path
 
 from racket_impact_ros.bag.reader import BagError, open_bag
-from racket_impact_ros.errors import UserError
 from racket_impact_ros.commands.common import add_map_argument, mapping_from
 from racket_impact_ros.commands.live import add_session_arguments, common_spec
+from racket_impact_ros.errors import UserError
 from racket_impact_ros.session_runner import run_session
 
 
