@@ -12,6 +12,12 @@
 #   elbow_model 'chain'  : the same rigid chain driven by the predicted wrist
 #                          motion, elbow = kappa x wrist (flag elbow_rigid_chain).
 #
+# grip_shock_axis / wrist_shock_axis / elbow_shock_axis (default +z): the signed
+#   axis of each sensor's own frame that lies on the shock axis (the face normal,
+#   positive along the incoming ball's travel), for sensors not mounted the
+#   conventional way, e.g. -x; the pipeline turns their samples into the
+#   convention before detection (racket_impact_ros/signal/orientation.py).
+#
 # grip_sensor_bandwidth_hz: the handle accelerometer's -3 dB bandwidth (its
 #   datasheet); the detector moves its onset back by the bending-wave front's
 #   travel from the face centre to the sensor at that frequency

@@ -152,6 +152,12 @@ class TruthIndex:
         return best
 
 
+def layout_shock_axes(layout: SensorLayout) -> Dict[str, str]:
+    """{sensor: its signed axis on the shock axis} of the layout's sensors not mounted with +z there."""
+    axes = {sensor: getattr(layout, f'{sensor}_shock_axis', '+z') for sensor in SENSORS}
+    return {sensor: axis for sensor, axis in axes.items() if axis != '+z'}
+
+
 def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
     """Bending-wave front travel from the face centre to the grip sensor (impacts spread over the face)."""
     return WaveTravel.for_racket(racket.flexural_rigidity_nm2, racket.mass_kg, racket.length_m,
@@ -180,6 +186,9 @@ class ImpactPipeline:
         if self.detector_config.primary_wave is None and self.detector_config.primary == 'grip':
             self.detector_config = dataclasses.replace(self.detector_config,
                                                        primary_wave=grip_wave_travel(racket, self.objects['layout']))
+        if not self.detector_config.shock_axes:
+            self.detector_config = dataclasses.replace(self.detector_config,
+                                                       shock_axes=layout_shock_axes(self.objects['layout']))
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,

@@ -128,6 +128,11 @@ class Arm:
     shoulder_torque_nm: float = quantity('N m', 1.0, 300.0)
 
 
+#: signed axes of a sensor's own frame that a layout may put on the shock axis (the face
+#: normal, positive along the incoming ball's travel); '+z' is the racket convention
+SHOCK_AXIS_CHOICES: Tuple[str, ...] = ('+z', '-z', '+x', '-x', '+y', '-y')
+
+
 @dataclass(frozen=True)
 class SensorLayout:
     """Where the accelerometers and the hand sit, how damping scales, and how the arm is read.
@@ -144,6 +149,11 @@ class SensorLayout:
 
     grip_sensor_bandwidth_hz: the handle accelerometer's own -3 dB bandwidth, which
     sets the fastest bending-wave front it sees (``racket_impact_ros.model.bending_wave``).
+
+    grip_shock_axis / wrist_shock_axis / elbow_shock_axis: the signed axis of each
+    sensor's own frame (its messages) that lies on the shock axis, '+z' by
+    convention; a sensor mounted otherwise ('-x': its -x points along the ball's
+    travel) is turned into the convention before detection (``signal.orientation``).
 
     elbow_model: 'paper' -- the arm chain's rigid-body response to the racket's
     rigid-body motion at P1 only (frame vibrations never reach the elbow; the
@@ -167,3 +177,6 @@ class SensorLayout:
     wrist_tissue_frequency_hz: float = quantity('Hz', 5.0, 300.0, default=40.0)
     wrist_tissue_damping_ratio: float = quantity('1', 0.05, 0.95, default=0.4)
     elbow_model: str = choice(('paper', 'chain'), default='chain')
+    grip_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
+    wrist_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
+    elbow_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')

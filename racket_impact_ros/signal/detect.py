@@ -66,6 +66,7 @@ from scipy import signal as sps
 
 from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.signal.onset import OnsetEstimate, pick_onset
+from racket_impact_ros.signal.orientation import SHOCK_AXIS_CHOICES, racket_from_sensor
 from racket_impact_ros.signal.ring_buffer import (FLAG_GAP_BEFORE, FLAG_NONFINITE, FLAG_SATURATED, Committed,
                                                   SensorBuffer)
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS, SampleBlock, SensorStream
@@ -164,6 +165,9 @@ class DetectorConfig:
     #: estimator's); empty: every sensor. A lagging or absent sensor outside them holds back only
     #: the whole window, not the early one.
     early_sensors: Tuple[str, ...] = ()
+    #: {sensor: its signed axis on the shock axis} for sensors not mounted with +z there
+    #: (``signal.orientation``): their blocks are turned into the racket convention at push
+    shock_axes: Dict[str, str] = field(default_factory=dict)
     #: bending-wave front travel from the impact to the primary sensor: the kink fit's onset
     #: (the front's arrival) is moved back by its delay to the contact start; None: no correction
     primary_wave: Optional[WaveTravel] = None
@@ -199,6 +203,11 @@ class DetectorConfig:
             if s not in self.sensors or s == self.primary:
                 raise ValueError(f'DetectorConfig.fallback entries must be sensors other than the primary, got {s!r}')
         self.early_sensors = tuple(self.early_sensors)
+        self.shock_axes = dict(self.shock_axes)
+        for s, axis in self.shock_axes.items():
+            if s not in self.sensors or axis not in SHOCK_AXIS_CHOICES:
+                raise ValueError(f'DetectorConfig.shock_axes must map sensors of {self.sensors} to one of '
+                                 f'{SHOCK_AXIS_CHOICES}, got {s!r}: {axis!r}')
         if any(s not in self.sensors for s in self.early_sensors):
             raise ValueError(f'DetectorConfig.early_sensors must name sensors of {self.sensors}, '
                              f'got {self.early_sensors!r}')
@@ -618,6 +627,7 @@ class ImpactDetector:
         self._early = int(round(cfg.early_post_s * 1e9))
         #: the buffers the early windows wait for and hold
         self._early_buffers = {s: b for s, b in self.buffers.items() if not cfg.early_sensors or s in cfg.early_sensors}
+        self._mounting = {s: racket_from_sensor(axis) for s, axis in cfg.shock_axes.items() if axis != '+z'}
 
     # ------------------------------------------------------------------ API
     def push(self, block: SampleBlock) -> None:
@@ -630,6 +640,9 @@ class ImpactDetector:
             self._arrival[block.sensor] = time.monotonic()
             if self._first_arrival is None:
                 self._first_arrival = self._arrival[block.sensor]
+        mounting = self._mounting.get(block.sensor)
+        if mounting is not None:
+            block = self._to_racket_frame(block, *mounting)
         try:
             buf.push(block)
         except ValueError:
@@ -642,6 +655,15 @@ class ImpactDetector:
                 self._newest_pushed = newest
         if buf.pending > self._pending_limit:
             self._process(False)
+
+    @staticmethod
+    def _to_racket_frame(block: SampleBlock, index: np.ndarray, sign: np.ndarray) -> SampleBlock:
+        """``block`` with its acceleration turned from the sensor's mounting into the racket
+        convention (a malformed array is passed on as it is, for the buffer to reject)."""
+        accel = block.accel
+        if not (isinstance(accel, np.ndarray) and accel.ndim == 2 and accel.shape[1] == 3):
+            return block
+        return dataclasses.replace(block, accel=(accel[:, index] * sign).astype(np.float32, copy=False))
 
     def poll(self, now_ns: Optional[int] = None) -> List[ImpactWindow]:
         """Impacts whose windows have closed on every present sensor (or timed out).
