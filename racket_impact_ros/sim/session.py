@@ -15,6 +15,7 @@ from typing import Dict, Iterator, List, Optional, Union
 import numpy as np
 
 from racket_impact_ros.model.properties import Arm, Ball, Racket, SensorLayout, Strings
+from racket_impact_ros.signal.orientation import rotation_matrix
 from racket_impact_ros.sim.frame import rim_half_width
 from racket_impact_ros.sim.parameters import SensorSet, SimParameters, load_sim_parameters
 from racket_impact_ros.sim.sensors import (NOISE_SEGMENT, adc, anti_alias_sos, segment_draws, sensor_dynamics,
@@ -193,6 +194,9 @@ class SessionEngine:
         self._segments: Dict[tuple, tuple] = {}
         self.frame_ids = {'grip': self.layout.grip_frame_id, 'wrist': self.layout.wrist_frame_id,
                           'elbow': self.layout.elbow_frame_id}
+        # sensors the layout mounts with another axis on the shock axis send in their own frame
+        self._mounting = {s: rotation_matrix(getattr(self.layout, f'{s}_shock_axis'))
+                          for s in SENSORS if getattr(self.layout, f'{s}_shock_axis') != '+z'}
         self.timings = {'strokes_s': 0.0, 'samples_s': 0.0}
         integ = self.params.integration
         self._pre_s = max(0.01, 10.0 / self.fs)
@@ -291,6 +295,9 @@ class SessionEngine:
                 meas[:, axis] += np.interp(xs_m, grid, sig.measured[sensor][:, axis], left=0.0, right=0.0)
         meas = meas + self.bias[sensor][None, :] + noise
         meas, sat = adc(meas, self.models[sensor])
+        mounting = self._mounting.get(sensor)
+        if mounting is not None:   # the sensor's own frame: v_sensor = R^T v_racket
+            meas, clean = meas @ mounting, clean @ mounting
         self.timings['samples_s'] += time.perf_counter() - t_start
         return self.times_ns(k0, k1), meas, clean, sat.any(axis=1), keep
 

@@ -75,3 +75,14 @@ def test_a_remounted_session_read_as_conventional_is_not(session):
     reference = _summary(analyze_streams(ImpactPipeline(), session.streams, session.truth))
     wrong = _summary(analyze_streams(ImpactPipeline(), _remounted(session), session.truth))
     assert wrong != reference
+
+
+def test_the_simulator_sends_mounted_sensors_in_their_own_frame(session, tmp_path):
+    """The lab simulator with the mounted layout: the same session, each mounted sensor's samples
+    in its own frame (so a live simulated session with that layout is read back correctly)."""
+    layout = config.resolve('layout', _layout_file(tmp_path))
+    mounted = simulate_session(SessionPlan.from_preset('default_lab', n_strokes=4, seed=3), layout=layout)
+    remounted = _remounted(session)
+    for sensor in session.streams:
+        np.testing.assert_array_equal(mounted.streams[sensor].times_ns, session.streams[sensor].times_ns)
+        np.testing.assert_array_equal(mounted.streams[sensor].accel, remounted[sensor].accel)
