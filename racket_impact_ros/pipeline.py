@@ -36,6 +36,7 @@ from racket_impact_ros.prediction_points import (SigmaPoints, prediction_at, pre
 from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, SensorWindow,
                                              stream_blocks)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
+from racket_impact_ros.signal.orientation import mounted_shock_axes
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
 EVENT_SCHEMA = 'racket_impact/event'
@@ -152,12 +153,6 @@ class TruthIndex:
         return best
 
 
-def layout_shock_axes(layout: SensorLayout) -> Dict[str, str]:
-    """{sensor: its signed axis on the shock axis} of the layout's sensors not mounted with +z there."""
-    axes = {sensor: getattr(layout, f'{sensor}_shock_axis', '+z') for sensor in SENSORS}
-    return {sensor: axis for sensor, axis in axes.items() if axis != '+z'}
-
-
 def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
     """Bending-wave front travel from the face centre to the grip sensor (impacts spread over the face)."""
     return WaveTravel.for_racket(racket.flexural_rigidity_nm2, racket.mass_kg, racket.length_m,
@@ -188,7 +183,7 @@ class ImpactPipeline:
                                                        primary_wave=grip_wave_travel(racket, self.objects['layout']))
         if not self.detector_config.shock_axes:
             self.detector_config = dataclasses.replace(self.detector_config,
-                                                       shock_axes=layout_shock_axes(self.objects['layout']))
+                                                       shock_axes=mounted_shock_axes(self.objects['layout']))
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,

@@ -28,7 +28,7 @@ def register(subparsers) -> None:
 def _one(bag: str, out: str, presets, plots: bool, storage: str, mapping: Dict[str, str]):
     from racket_impact_ros.offline import analyze_bag
 
-    return analyze_bag(bag, out, presets, plots=plots, mapping=mapping or None, storage=storage)
+    return analyze_bag(bag, out, presets, plots=plots, mapping=mapping, storage=storage)
 
 
 def _progress(done: int, total: int) -> None:

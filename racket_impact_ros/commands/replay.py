@@ -30,7 +30,7 @@ def run(args) -> int:
     mapping = mapping_from(args)
     try:
         with open_bag(args.bag) as bag:
-            topics = bag.sensor_topics(mapping or None)
+            topics = bag.sensor_topics(mapping)
             encodings = {sensor: bag.topics[topic].encoding for sensor, topic in topics.items()}
             incomplete = bag.incomplete
             for warning in bag.warnings:

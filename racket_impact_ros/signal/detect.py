@@ -59,7 +59,7 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass, field, fields
-from typing import Deque, Dict, List, Optional, Sequence, Tuple
+from typing import Deque, Dict, List, Optional, Tuple
 
 import numpy as np
 from scipy import signal as sps

@@ -14,13 +14,14 @@ conventional way. Pure numpy.
 """
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Dict, Tuple
 
 import numpy as np
 
-from racket_impact_ros.model.properties import SHOCK_AXIS_CHOICES
+from racket_impact_ros.model.properties import SHOCK_AXIS_CHOICES, SensorLayout
+from racket_impact_ros.streams import SENSORS
 
-__all__ = ['SHOCK_AXIS_CHOICES', 'racket_from_sensor', 'rotation_matrix']
+__all__ = ['SHOCK_AXIS_CHOICES', 'mounted_shock_axes', 'racket_from_sensor', 'rotation_matrix']
 
 _INDEX = {'x': 0, 'y': 1, 'z': 2}
 
@@ -45,3 +46,9 @@ def rotation_matrix(shock_axis: str) -> np.ndarray:
     r = np.zeros((3, 3))
     r[np.arange(3), index] = sign
     return r
+
+
+def mounted_shock_axes(layout: SensorLayout) -> Dict[str, str]:
+    """{sensor: its signed axis on the shock axis} of the layout's sensors not mounted with +z there."""
+    axes = {sensor: getattr(layout, f'{sensor}_shock_axis') for sensor in SENSORS}
+    return {sensor: axis for sensor, axis in axes.items() if axis != '+z'}

@@ -15,8 +15,7 @@ from typing import Dict, Iterator, List, Optional, Union
 import numpy as np
 
 from racket_impact_ros.model.properties import Arm, Ball, Racket, SensorLayout, Strings
-from racket_impact_ros.signal.orientation import rotation_matrix
-from racket_impact_ros.sim.frame import rim_half_width
+from racket_impact_ros.signal.orientation import mounted_shock_axes, rotation_matrix
 from racket_impact_ros.sim.parameters import SensorSet, SimParameters, load_sim_parameters
 from racket_impact_ros.sim.sensors import (NOISE_SEGMENT, adc, anti_alias_sos, segment_draws, sensor_dynamics,
                                            zero_phase)
@@ -195,8 +194,7 @@ class SessionEngine:
         self.frame_ids = {'grip': self.layout.grip_frame_id, 'wrist': self.layout.wrist_frame_id,
                           'elbow': self.layout.elbow_frame_id}
         # sensors the layout mounts with another axis on the shock axis send in their own frame
-        self._mounting = {s: rotation_matrix(getattr(self.layout, f'{s}_shock_axis'))
-                          for s in SENSORS if getattr(self.layout, f'{s}_shock_axis') != '+z'}
+        self._mounting = {s: rotation_matrix(axis) for s, axis in mounted_shock_axes(self.layout).items()}
         self.timings = {'strokes_s': 0.0, 'samples_s': 0.0}
         integ = self.params.integration
         self._pre_s = max(0.01, 10.0 / self.fs)
