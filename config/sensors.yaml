@@ -18,6 +18,12 @@
 #   conventional way, e.g. -x; the pipeline turns their samples into the
 #   convention before detection (racket_impact_ros/signal/orientation.py).
 #
+# grip_stamp_delay_s / wrist_stamp_delay_s / elbow_stamp_delay_s (default 0 s):
+#   how late each sensor's stamps are against the motion they record (its
+#   datasheet's filter group delay, or a link's fixed latency; negative: stamped
+#   early); the detector subtracts it before aligning the sensors
+#   (racket_impact_ros/signal/stamp_delay.py).
+#
 # grip_sensor_bandwidth_hz: the handle accelerometer's -3 dB bandwidth (its
 #   datasheet); the detector moves its onset back by the bending-wave front's
 #   travel from the face centre to the sensor at that frequency

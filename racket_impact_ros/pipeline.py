@@ -37,6 +37,7 @@ from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, Impact
                                              stream_blocks)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.signal.orientation import mounted_shock_axes
+from racket_impact_ros.signal.stamp_delay import stamp_delays_s
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
 EVENT_SCHEMA = 'racket_impact/event'
@@ -184,6 +185,9 @@ class ImpactPipeline:
         if not self.detector_config.shock_axes:
             self.detector_config = dataclasses.replace(self.detector_config,
                                                        shock_axes=mounted_shock_axes(self.objects['layout']))
+        if not self.detector_config.stamp_delays_s:
+            self.detector_config = dataclasses.replace(self.detector_config,
+                                                       stamp_delays_s=stamp_delays_s(self.objects['layout']))
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,

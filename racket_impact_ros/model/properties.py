@@ -155,6 +155,11 @@ class SensorLayout:
     convention; a sensor mounted otherwise ('-x': its -x points along the ball's
     travel) is turned into the convention before detection (``signal.orientation``).
 
+    grip_stamp_delay_s / wrist_stamp_delay_s / elbow_stamp_delay_s: how late each
+    sensor's stamps are against the motion they record (s; its datasheet's filter
+    group delay, or a link's fixed latency; negative: stamped early); subtracted from
+    its stamps before the sensors are aligned (``signal.stamp_delay``).
+
     elbow_model: 'paper' -- the arm chain's rigid-body response to the racket's
     rigid-body motion at P1 only (frame vibrations never reach the elbow; the
     paper leaves the elbow unsolved). 'chain' -- the same rigid two-link chain
@@ -180,3 +185,6 @@ class SensorLayout:
     grip_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
     wrist_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
     elbow_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
+    grip_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)
+    wrist_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)
+    elbow_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)

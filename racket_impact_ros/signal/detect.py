@@ -69,6 +69,7 @@ from racket_impact_ros.signal.onset import OnsetEstimate, pick_onset
 from racket_impact_ros.signal.orientation import SHOCK_AXIS_CHOICES, racket_from_sensor
 from racket_impact_ros.signal.ring_buffer import (FLAG_GAP_BEFORE, FLAG_NONFINITE, FLAG_SATURATED, Committed,
                                                   SensorBuffer)
+from racket_impact_ros.signal.stamp_delay import MAX_STAMP_DELAY_S, corrected
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS, SampleBlock, SensorStream
 
 WINDOW_FLAGS = ('saturated', 'partial_window', 'missing', 'low_sample_rate', 'gap_in_window',
@@ -168,6 +169,9 @@ class DetectorConfig:
     #: {sensor: its signed axis on the shock axis} for sensors not mounted with +z there
     #: (``signal.orientation``): their blocks are turned into the racket convention at push
     shock_axes: Dict[str, str] = field(default_factory=dict)
+    #: {sensor: how late its stamps are (s)} for sensors with a known stamp delay
+    #: (``signal.stamp_delay``): their blocks are moved back onto the racket clock at push
+    stamp_delays_s: Dict[str, float] = field(default_factory=dict)
     #: bending-wave front travel from the impact to the primary sensor: the kink fit's onset
     #: (the front's arrival) is moved back by its delay to the contact start; None: no correction
     primary_wave: Optional[WaveTravel] = None
@@ -208,6 +212,12 @@ class DetectorConfig:
             if s not in self.sensors or axis not in SHOCK_AXIS_CHOICES:
                 raise ValueError(f'DetectorConfig.shock_axes must map sensors of {self.sensors} to one of '
                                  f'{SHOCK_AXIS_CHOICES}, got {s!r}: {axis!r}')
+        self.stamp_delays_s = dict(self.stamp_delays_s)
+        for s, delay in self.stamp_delays_s.items():
+            if s not in self.sensors or isinstance(delay, bool) or not isinstance(delay, (int, float)) \
+                    or not abs(delay) <= MAX_STAMP_DELAY_S:
+                raise ValueError(f'DetectorConfig.stamp_delays_s must map sensors of {self.sensors} to delays '
+                                 f'within +-{MAX_STAMP_DELAY_S} s, got {s!r}: {delay!r}')
         if any(s not in self.sensors for s in self.early_sensors):
             raise ValueError(f'DetectorConfig.early_sensors must name sensors of {self.sensors}, '
                              f'got {self.early_sensors!r}')
@@ -628,6 +638,7 @@ class ImpactDetector:
         #: the buffers the early windows wait for and hold
         self._early_buffers = {s: b for s, b in self.buffers.items() if not cfg.early_sensors or s in cfg.early_sensors}
         self._mounting = {s: racket_from_sensor(axis) for s, axis in cfg.shock_axes.items() if axis != '+z'}
+        self._stamp_delays_ns = {s: int(round(d * 1e9)) for s, d in cfg.stamp_delays_s.items() if d != 0.0}
 
     # ------------------------------------------------------------------ API
     def push(self, block: SampleBlock) -> None:
@@ -643,6 +654,9 @@ class ImpactDetector:
         mounting = self._mounting.get(block.sensor)
         if mounting is not None:
             block = self._to_racket_frame(block, *mounting)
+        delay_ns = self._stamp_delays_ns.get(block.sensor)
+        if delay_ns is not None:
+            block = corrected(block, delay_ns)
         try:
             buf.push(block)
         except ValueError:

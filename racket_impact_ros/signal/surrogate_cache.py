@@ -58,17 +58,26 @@ def package_version() -> str:
         return 'unknown'
 
 
+#: fields the forward model does not read: labels, and the sensor layout's fields that only
+#: align the streams (the detector's)
+NOT_IN_KEY = ('name', 'description')
+ALIGNMENT_ONLY_SUFFIXES = ('_shock_axis', '_stamp_delay_s', '_frame_id')
+
+
 def predictor_cache_key(predictor: Any) -> Optional[Dict[str, Any]]:
     """Cache key of a ``racket_impact_ros.model.predictor.Predictor``'s forward
     model: its class and its racket/ball/strings/arm/layout dataclasses (and
-    the contact table's force range); None if the object does not look like
-    one (then no cache is used)."""
+    the contact table's force range), without their labels and the layout's
+    alignment-only fields (``NOT_IN_KEY``, ``ALIGNMENT_ONLY_SUFFIXES``: presets of the
+    same physics, and a remounted or delayed sensor, share the tables); None if the
+    object does not look like one (then no cache is used)."""
     parts: Dict[str, Any] = {'class': f'{type(predictor).__module__}.{type(predictor).__qualname__}'}
     for name in ('racket', 'ball', 'strings', 'arm', 'layout'):
         obj = getattr(predictor, name, None)
         if obj is None or not dataclasses.is_dataclass(obj):
             return None
-        parts[name] = asdict(obj)
+        parts[name] = {k: v for k, v in asdict(obj).items()
+                       if k not in NOT_IN_KEY and not k.endswith(ALIGNMENT_ONLY_SUFFIXES)}
     table = getattr(predictor, 'table', None)
     max_force = getattr(table, 'max_force_n', None)
     if max_force is not None:

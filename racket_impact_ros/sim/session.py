@@ -16,6 +16,7 @@ import numpy as np
 
 from racket_impact_ros.model.properties import Arm, Ball, Racket, SensorLayout, Strings
 from racket_impact_ros.signal.orientation import mounted_shock_axes, rotation_matrix
+from racket_impact_ros.signal.stamp_delay import stamp_delays_s
 from racket_impact_ros.sim.parameters import SensorSet, SimParameters, load_sim_parameters
 from racket_impact_ros.sim.sensors import (NOISE_SEGMENT, adc, anti_alias_sos, segment_draws, sensor_dynamics,
                                            zero_phase)
@@ -195,6 +196,8 @@ class SessionEngine:
                           'elbow': self.layout.elbow_frame_id}
         # sensors the layout mounts with another axis on the shock axis send in their own frame
         self._mounting = {s: rotation_matrix(axis) for s, axis in mounted_shock_axes(self.layout).items()}
+        # sensors the layout gives a stamp delay stamp their samples that much late
+        self._stamp_delays_ns = {s: int(round(d * 1e9)) for s, d in stamp_delays_s(self.layout).items()}
         self.timings = {'strokes_s': 0.0, 'samples_s': 0.0}
         integ = self.params.integration
         self._pre_s = max(0.01, 10.0 / self.fs)
@@ -297,7 +300,7 @@ class SessionEngine:
         if mounting is not None:   # the sensor's own frame: v_sensor = R^T v_racket
             meas, clean = meas @ mounting, clean @ mounting
         self.timings['samples_s'] += time.perf_counter() - t_start
-        return self.times_ns(k0, k1), meas, clean, sat.any(axis=1), keep
+        return self.times_ns(k0, k1) + self._stamp_delays_ns.get(sensor, 0), meas, clean, sat.any(axis=1), keep
 
     # -- truth ----------------------------------------------------------
     def truth(self, i: int) -> dict:
