@@ -435,7 +435,7 @@ class Monitor:
         now = time.monotonic()
         ev = json.loads(self.enc.decode_string(raw))
         self.events.append((now, int(ev['onset_ns']), float(ev.get('processing_time_s') or 0.0),
-                            ev.get('flags', [])))
+                            ev.get('flags', []), float(ev.get('processing_cpu_s') or 0.0)))
 
     def _on_report(self, raw):
         self.reports.append(time.monotonic())
@@ -482,6 +482,14 @@ def _cpu_fraction(samples: list, t0: float, t1: float) -> Optional[float]:
         return None
     (a, ca), (b, cb) = inside[0], inside[-1]
     return (cb - ca) / (b - a) if b > a else None
+
+
+def _ms_stats(values_s) -> dict:
+    """Median, p99 and max (ms) of times in s; None each when there are none."""
+    v = np.asarray(values_s, dtype=float)
+    if not len(v):
+        return {'median': None, 'p99': None, 'max': None}
+    return {'median': 1e3 * float(np.median(v)), 'p99': 1e3 * pct(v, 99), 'max': 1e3 * float(v.max())}
 
 
 def _window_ends_ns():
@@ -640,10 +648,8 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     # events
     res['events'] = len(mon.events)
     res['reports'] = len(mon.reports)
-    proc_t = np.array([e[2] for e in mon.events])
-    res['processing_ms'] = {'median': 1e3 * float(np.median(proc_t)) if len(proc_t) else None,
-                            'p99': 1e3 * pct(proc_t, 99) if len(proc_t) else None,
-                            'max': 1e3 * float(proc_t.max()) if len(proc_t) else None}
+    res['processing_ms'] = _ms_stats([e[2] for e in mon.events])
+    res['processing_cpu_ms'] = _ms_stats([e[4] for e in mon.events])
     if monitor_sensors and mon.events:
         early_ns, post_ns = _window_ends_ns()
         per = {}
@@ -663,7 +669,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
                     w.append(arr[i])
             return max(w) if len(w) == len(SENSORS) else None
 
-        for arrived, onset, processing, _flags in mon.events:
+        for arrived, onset, processing, _flags, _cpu in mon.events:
             closed = completed(onset + post_ns)
             if closed is not None:
                 lat.append(arrived - closed)
@@ -709,6 +715,7 @@ def section_live(cache: Path, work: Path, quick: bool) -> None:
 
 def _live_rows(r: dict) -> list:
     lat, late, pt = r.get('latency_ms') or {}, r.get('stream_lateness_ms') or {}, r['processing_ms']
+    pc = r['processing_cpu_ms']
     rows = [['dropped samples (missing + out of order, /diagnostics)', r['dropped'], '0'],
             ['samples the monitor saw - samples impact_predictor received', r['not_received'], '0'],
             ['events / reports', f"{r['events']} / {r['reports']}", ''],
@@ -719,6 +726,8 @@ def _live_rows(r: dict) -> list:
              ' / '.join(str(v) for v in (r.get('early_estimates') or {}).values()) or '--', ''],
             ['pipeline per event, both stages (processing_time_s), median / p99 / max (ms)',
              f"{fmt(pt['median'], '.1f')} / {fmt(pt['p99'], '.1f')} / {fmt(pt['max'], '.1f')}", ''],
+            ['the same, CPU time of the thread that ran them (processing_cpu_s), median / p99 / max (ms)',
+             f"{fmt(pc['median'], '.1f')} / {fmt(pc['p99'], '.1f')} / {fmt(pc['max'], '.1f')}", ''],
             ['accel_stream pacing lateness (grip), median / p99 / max (ms)',
              f"{fmt(late.get('median'), '.1f')} / {fmt(late.get('p99'), '.1f')} / {fmt(late.get('max'), '.1f')}", ''],
             ['input lag growth / spread over the run (s)',

@@ -89,7 +89,8 @@ class WindowEstimate:
     unusable); inputs: the samples it read, per sensor the estimator fits (times s after
     the onset, shock-axis m/s^2, rate Hz); elapsed_s: wall time of the stage (s);
     truth / prediction_at_truth: the truth record known when the stage ran and the
-    predictor at it (None: none was known).
+    predictor at it (None: none was known); cpu_s: CPU time of the thread that ran the
+    stage (s; a prediction helper's work is not in it).
     """
 
     estimate: Estimate
@@ -99,6 +100,7 @@ class WindowEstimate:
     elapsed_s: float
     truth: Optional[dict] = None
     prediction_at_truth: Optional[dict] = None
+    cpu_s: float = 0.0
 
     def read_the_same(self, inputs: Dict[str, tuple]) -> bool:
         """Whether ``inputs`` (same layout) hold exactly the samples this stage read."""
@@ -219,7 +221,7 @@ class ImpactPipeline:
         """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``).
         With a ``prediction_helper``, the predictions at the estimate are made there while the
         estimator finishes (its consistency refits) and the prediction at the truth is made here."""
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.thread_time()
         helper = self.prediction_helper
         submitted = []
 
@@ -232,7 +234,9 @@ class ImpactPipeline:
         at_truth = self._predict_at_truth(truth) if truth is not None else None
         points = helper.collect() if any(submitted) else None
         prediction, sigma = self._predict_with_sigma(estimate, points) if estimate.ok else (None, None)
-        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth)
+        cpu_s = time.thread_time() - started_cpu   # read before the wall clock: the CPU interval lies inside
+        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth,
+                              cpu_s=cpu_s)
 
     def warm_up(self, rate_hz: float = WARM_UP_RATE_HZ) -> ImpactResult:
         """Run both stages once on a synthetic impact and return its result: the forward
@@ -271,7 +275,7 @@ class ImpactPipeline:
         early: the estimate stage already run on this impact's early window; used only when
         it read exactly the samples this window holds up to the estimator's input horizon.
         """
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.thread_time()
         flags = list(window.flags)
         measured, times, rates = self._measured(window)
         low_rate = any(rate < MIN_FIDELITY_RATE_HZ for rate in rates.values())
@@ -281,7 +285,8 @@ class ImpactPipeline:
         if early is None or not early.read_the_same(inputs):
             early = self._estimate_stage(inputs, truth)
         else:
-            started -= early.elapsed_s   # processing_time_s: both stages
+            started -= early.elapsed_s   # processing_time_s / processing_cpu_s: both stages
+            started_cpu -= early.cpu_s
         estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))
         flags.extend(f for f in estimate.flags if f not in flags)
         event = {
@@ -318,6 +323,7 @@ class ImpactPipeline:
         if truth is not None:
             event['prediction_at_truth'] = early.prediction_at_truth if early.truth == truth \
                 else self._predict_at_truth(truth)
+        event['processing_cpu_s'] = time.thread_time() - started_cpu   # before the wall clock (inside it)
         event['processing_time_s'] = time.perf_counter() - started
         return ImpactResult(event=event, waveforms=waveforms)
 

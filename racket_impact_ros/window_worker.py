@@ -70,7 +70,7 @@ class WindowWorker:
         self._count_lock = threading.Lock()
         self.errors = 0
         #: (submit-to-publish delay (s), process() time (s)) of the last ``history`` windows
-        self.timings: Deque[Tuple[float, float]] = deque(maxlen=history)
+        self.timings: Deque[Tuple[float, float, float, float]] = deque(maxlen=history)
         self._thread = threading.Thread(target=self._run, name='impact_window_worker', daemon=True)
         self._thread.start()
 
@@ -115,15 +115,19 @@ class WindowWorker:
 
     def timing_stats(self) -> dict:
         """Median and p99 (s) of the submit-to-publish delay and of process() over the history,
-        and the longest delay."""
+        the longest delay, and the medians of the records' own processing_time_s and
+        processing_cpu_s (both stages: wall time, and CPU time of the thread that ran them;
+        NaN where a record lacks them). A wall time well above the CPU time means the
+        stages waited for a core (or the prediction helper), not that they computed long."""
         with self._count_lock:
             values = np.asarray(self.timings, dtype=float)
         if not len(values):
             return {'delay_median_s': None, 'delay_p99_s': None, 'delay_max_s': None, 'process_median_s': None,
-                    'process_p99_s': None}
+                    'process_p99_s': None, 'stages_wall_median_s': None, 'stages_cpu_median_s': None}
         med, p99 = np.median(values, axis=0), np.percentile(values, 99, axis=0)
         return {'delay_median_s': float(med[0]), 'delay_p99_s': float(p99[0]), 'delay_max_s': float(values[:, 0].max()),
-                'process_median_s': float(med[1]), 'process_p99_s': float(p99[1])}
+                'process_median_s': float(med[1]), 'process_p99_s': float(p99[1]),
+                'stages_wall_median_s': float(med[2]), 'stages_cpu_median_s': float(med[3])}
 
     def _run(self) -> None:
         stopping = False
@@ -188,8 +192,11 @@ class WindowWorker:
                 result = self._process(window, truth, prepared)
             processed = time.perf_counter() - started
             self._publish(result)
+            event = getattr(result, 'event', None) or {}
+            stages = [float(event.get(key) if event.get(key) is not None else np.nan)
+                      for key in ('processing_time_s', 'processing_cpu_s')]
             with self._count_lock:
-                self.timings.append((time.monotonic() - submitted, processed))
+                self.timings.append((time.monotonic() - submitted, processed, *stages))
         except Exception as exc:  # noqa: BLE001 - one bad window must not end the live session
             self.errors += 1
             self._on_error(exc)

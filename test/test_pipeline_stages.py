@@ -1,12 +1,16 @@
 """The pipeline's two stages: the estimate stage reads only the samples up to the
 estimator's input_post_s, the detector hands those out early, and the record made with
 an early estimate is the record made without it."""
+import time
+
 import numpy as np
 import pytest
 
 from racket_impact_ros.pipeline import ImpactPipeline
 from racket_impact_ros.signal.detect import DetectorConfig, stream_blocks
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
+
+from event_helpers import untimed
 
 
 @pytest.fixture(scope='module')
@@ -153,12 +157,6 @@ def test_the_estimate_reads_nothing_after_its_input_horizon(live, pipeline):
     assert (moved.location_m, moved.relative_speed_mps) != (base.location_m, base.relative_speed_mps)
 
 
-def _without_timing(event):
-    event = dict(event, processing_time_s=None)
-    event['estimate'] = dict(event['estimate'], elapsed_s=None)
-    return event
-
-
 def test_a_record_made_with_its_early_estimate_is_the_record_made_without(live, pipeline, monkeypatch):
     calls = []
     real = pipeline.estimator.estimate
@@ -171,7 +169,7 @@ def test_a_record_made_with_its_early_estimate_is_the_record_made_without(live, 
         assert len(calls) == before          # the early estimate was used, not redone
         alone = pipeline.process(whole)
         assert len(calls) == before + 1
-        assert _without_timing(staged.event) == _without_timing(alone.event)
+        assert untimed(staged.event) == untimed(alone.event)
         for sensor, wave in staged.waveforms.items():
             np.testing.assert_array_equal(wave['predicted'], alone.waveforms[sensor]['predicted'])
 
@@ -254,3 +252,19 @@ def test_published_predicted_waveforms_are_the_model_at_each_sensor_times(live, 
         # the same model to rounding (a uniform axis takes the exponentials' recurrence, the
         # concatenated one numpy's exponential)
         np.testing.assert_allclose(wave['predicted'], alone, rtol=1e-11, atol=1e-9 * np.abs(alone).max())
+
+
+def test_the_records_cpu_time_is_the_stages_own_and_leaves_out_waiting(live, pipeline, monkeypatch):
+    """processing_cpu_s: the CPU time of the thread that ran both stages, <= their wall time
+    processing_time_s; a stage that waits (here 0.2 s asleep inside the estimate, as for a
+    core) adds to the wall time only."""
+    first_early = next(w for k, w in live if k == 'early')
+    whole = next(w for k, w in live if k == 'whole' and w.onset_ns == first_early.onset_ns)
+    early = pipeline.estimate_window(first_early)
+    assert 0.0 < early.cpu_s <= early.elapsed_s
+    event = pipeline.process(whole, None, early).event
+    assert early.cpu_s < event['processing_cpu_s'] <= event['processing_time_s']   # both stages
+    real = pipeline.estimator.estimate
+    monkeypatch.setattr(pipeline.estimator, 'estimate', lambda *a, **k: time.sleep(0.2) or real(*a, **k))
+    waited = pipeline.process(whole).event
+    assert waited['processing_time_s'] - waited['processing_cpu_s'] >= 0.19

@@ -165,3 +165,17 @@ def test_early_windows_are_ignored_without_a_prepare_step():
     assert wait_until(lambda: len(rec.published) == 1)
     assert worker.close()
     assert rec.published == [(1, None)] and worker.prepared_used == 0
+
+
+def test_timing_stats_carry_the_records_own_stage_times():
+    """The node's diagnostics report the median wall and CPU time of both stages from the
+    records themselves (processing_time_s, processing_cpu_s)."""
+    times = [(0.030, 0.012), (0.050, 0.020), (0.040, 0.016)]
+    records = iter(SimpleNamespace(event={'processing_time_s': w, 'processing_cpu_s': c}) for w, c in times)
+    published = []
+    worker = WindowWorker(lambda win, truth: next(records), published.append, truth_wait_s=1.0)
+    worker.submit([window(i * 10**9) for i in range(3)])
+    assert wait_until(lambda: len(published) == 3)
+    stats = worker.timing_stats()
+    assert stats['stages_wall_median_s'] == 0.040 and stats['stages_cpu_median_s'] == 0.016
+    assert worker.close()

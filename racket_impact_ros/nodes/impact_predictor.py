@@ -231,6 +231,8 @@ class ImpactPredictor(Node):
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),
+                                             ('stages_wall_median_s', timing['stages_wall_median_s']),
+                                             ('stages_cpu_median_s', timing['stages_cpu_median_s']),
                                              ('detect_to_publish_median_s', timing['delay_median_s']),
                                              ('detect_to_publish_p99_s', timing['delay_p99_s']),
                                              ('detect_to_publish_max_s', timing['delay_max_s']))]

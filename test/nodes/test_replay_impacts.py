@@ -13,7 +13,7 @@ from racket_impact_ros.streams import EVENTS_TOPIC, SENSORS, waveform_topic
 
 EVENT_KEYS = {'schema', 'version', 'impact_id', 'onset_ns', 'window_start_ns', 'detection', 'estimate',
               'prediction', 'prediction_at_truth', 'truth', 'measured', 'flags', 'processing_time_s',
-              'waveform_stamps_ns'}
+              'processing_cpu_s', 'waveform_stamps_ns'}
 
 
 def replay_events(bag_name: str, timeout: float = 180.0):
