@@ -1,16 +1,15 @@
 """Sensor mounting: a layout's <sensor>_shock_axis turns each sensor's frame into the racket
 convention (shock axis +z) before detection."""
-import dataclasses
-
 import numpy as np
 import pytest
-import yaml
 
 from racket_impact_ros import config
 from racket_impact_ros.pipeline import ImpactPipeline, PresetNames, analyze_streams
 from racket_impact_ros.signal.orientation import SHOCK_AXIS_CHOICES, racket_from_sensor, rotation_matrix
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 from racket_impact_ros.streams import SensorStream
+
+from layout_files import layout_file
 
 MOUNTING = {'grip': '-x', 'wrist': '+y'}
 
@@ -49,12 +48,7 @@ def _remounted(session):
 
 
 def _layout_file(tmp_path):
-    layout = config.resolve('layout')
-    values = {k: v for k, v in dataclasses.asdict(layout).items() if k != 'name'}
-    values.update({f'{sensor}_shock_axis': axis for sensor, axis in MOUNTING.items()})
-    path = tmp_path / 'mounted.yaml'
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'layouts': {'mounted': values}}}}))
-    return str(path)
+    return layout_file(tmp_path, 'mounted', **{f'{sensor}_shock_axis': axis for sensor, axis in MOUNTING.items()})
 
 
 def _summary(results):

@@ -5,7 +5,6 @@ import types
 
 import numpy as np
 import pytest
-import yaml
 
 from racket_impact_ros import config
 from racket_impact_ros.pipeline import ImpactPipeline, PresetNames, analyze_streams
@@ -14,6 +13,8 @@ from racket_impact_ros.signal.stamp_delay import stamp_delays_s
 from racket_impact_ros.signal.surrogate_cache import predictor_cache_key
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 from racket_impact_ros.streams import SensorStream
+
+from layout_files import layout_file
 
 #: a wrist IMU behind a causal low-pass (a few ms at 1 kHz), a grip stamped late on a DAQ's
 #: buffer, an elbow stamped early: delays in s
@@ -33,11 +34,7 @@ def _delayed(session):
 
 
 def _layout_file(tmp_path):
-    values = {k: v for k, v in dataclasses.asdict(config.resolve('layout')).items() if k != 'name'}
-    values.update({f'{sensor}_stamp_delay_s': delay for sensor, delay in DELAYS.items()})
-    path = tmp_path / 'delayed.yaml'
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'layouts': {'delayed': values}}}}))
-    return str(path)
+    return layout_file(tmp_path, 'delayed', **{f'{sensor}_stamp_delay_s': delay for sensor, delay in DELAYS.items()})
 
 
 def _summary(results):
