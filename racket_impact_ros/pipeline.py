@@ -180,16 +180,7 @@ class ImpactPipeline:
         self.predictor = Predictor(**self.objects)
         self.support = support
         racket = self.objects['racket']
-        self.detector_config = detector_config or DetectorConfig()
-        if self.detector_config.primary_wave is None and self.detector_config.primary == 'grip':
-            self.detector_config = dataclasses.replace(self.detector_config,
-                                                       primary_wave=grip_wave_travel(racket, self.objects['layout']))
-        if not self.detector_config.shock_axes:
-            self.detector_config = dataclasses.replace(self.detector_config,
-                                                       shock_axes=mounted_shock_axes(self.objects['layout']))
-        if not self.detector_config.stamp_delays_s:
-            self.detector_config = dataclasses.replace(self.detector_config,
-                                                       stamp_delays_s=stamp_delays_s(self.objects['layout']))
+        self.detector_config = self._with_layout(detector_config or DetectorConfig())
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,
@@ -203,6 +194,19 @@ class ImpactPipeline:
     def new_detector(self) -> ImpactDetector:
         """A fresh streaming detector with this pipeline's settings."""
         return ImpactDetector(self.detector_config)
+
+    def _with_layout(self, cfg: DetectorConfig) -> DetectorConfig:
+        """``cfg`` with what the racket and sensor layout say and it leaves unset: the grip's
+        bending-wave travel, the sensors' mounting axes and their stamp delays."""
+        layout = self.objects['layout']
+        from_layout = {}
+        if cfg.primary_wave is None and cfg.primary == 'grip':
+            from_layout['primary_wave'] = grip_wave_travel(self.objects['racket'], layout)
+        if not cfg.shock_axes:
+            from_layout['shock_axes'] = mounted_shock_axes(layout)
+        if not cfg.stamp_delays_s:
+            from_layout['stamp_delays_s'] = stamp_delays_s(layout)
+        return dataclasses.replace(cfg, **from_layout) if from_layout else cfg
 
     def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
         """The estimate stage: inverse estimate and prediction at it, from the samples up to

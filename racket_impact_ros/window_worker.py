@@ -69,7 +69,8 @@ class WindowWorker:
         self._outstanding = 0                 # submitted, not yet published or dropped
         self._count_lock = threading.Lock()
         self.errors = 0
-        #: (submit-to-publish delay (s), process() time (s)) of the last ``history`` windows
+        #: (submit-to-publish delay (s), process() time (s), the record's processing_time_s and
+        #: processing_cpu_s (s; NaN without)) of the last ``history`` windows
         self.timings: Deque[Tuple[float, float, float, float]] = deque(maxlen=history)
         self._thread = threading.Thread(target=self._run, name='impact_window_worker', daemon=True)
         self._thread.start()
@@ -193,7 +194,7 @@ class WindowWorker:
             processed = time.perf_counter() - started
             self._publish(result)
             event = getattr(result, 'event', None) or {}
-            stages = [float(event.get(key) if event.get(key) is not None else np.nan)
+            stages = [np.nan if event.get(key) is None else float(event[key])
                       for key in ('processing_time_s', 'processing_cpu_s')]
             with self._count_lock:
                 self.timings.append((time.monotonic() - submitted, processed, *stages))

@@ -131,6 +131,8 @@ class Arm:
 #: signed axes of a sensor's own frame that a layout may put on the shock axis (the face
 #: normal, positive along the incoming ball's travel); '+z' is the racket convention
 SHOCK_AXIS_CHOICES: Tuple[str, ...] = ('+z', '-z', '+x', '-x', '+y', '-y')
+#: largest stamp delay (s, either sign) a layout may give a sensor
+MAX_STAMP_DELAY_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -185,6 +187,6 @@ class SensorLayout:
     grip_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
     wrist_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
     elbow_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
-    grip_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)
-    wrist_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)
-    elbow_stamp_delay_s: float = quantity('s', -0.5, 0.5, default=0.0)
+    grip_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)
+    wrist_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)
+    elbow_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)

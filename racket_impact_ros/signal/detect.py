@@ -69,7 +69,7 @@ from racket_impact_ros.signal.onset import OnsetEstimate, pick_onset
 from racket_impact_ros.signal.orientation import SHOCK_AXIS_CHOICES, racket_from_sensor
 from racket_impact_ros.signal.ring_buffer import (FLAG_GAP_BEFORE, FLAG_NONFINITE, FLAG_SATURATED, Committed,
                                                   SensorBuffer)
-from racket_impact_ros.signal.stamp_delay import MAX_STAMP_DELAY_S, corrected
+from racket_impact_ros.signal.stamp_delay import MAX_STAMP_DELAY_S, corrected, in_ns
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS, SampleBlock, SensorStream
 
 WINDOW_FLAGS = ('saturated', 'partial_window', 'missing', 'low_sample_rate', 'gap_in_window',
@@ -638,7 +638,7 @@ class ImpactDetector:
         #: the buffers the early windows wait for and hold
         self._early_buffers = {s: b for s, b in self.buffers.items() if not cfg.early_sensors or s in cfg.early_sensors}
         self._mounting = {s: racket_from_sensor(axis) for s, axis in cfg.shock_axes.items() if axis != '+z'}
-        self._stamp_delays_ns = {s: int(round(d * 1e9)) for s, d in cfg.stamp_delays_s.items() if d != 0.0}
+        self._stamp_delays_ns = in_ns(cfg.stamp_delays_s)
 
     # ------------------------------------------------------------------ API
     def push(self, block: SampleBlock) -> None:

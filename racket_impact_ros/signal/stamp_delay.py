@@ -17,19 +17,21 @@ from typing import Dict
 
 import numpy as np
 
-from racket_impact_ros.model.properties import SensorLayout
+from racket_impact_ros.model.properties import MAX_STAMP_DELAY_S, SensorLayout
 from racket_impact_ros.streams import SENSORS, SampleBlock
 
-__all__ = ['MAX_STAMP_DELAY_S', 'stamp_delays_s', 'corrected']
-
-#: largest stamp delay (s, either sign) a layout may give a sensor
-MAX_STAMP_DELAY_S = 0.5
+__all__ = ['MAX_STAMP_DELAY_S', 'stamp_delays_s', 'in_ns', 'corrected']
 
 
 def stamp_delays_s(layout: SensorLayout) -> Dict[str, float]:
     """{sensor: its stamp delay (s)} of the layout's sensors whose delay is not zero."""
     delays = {sensor: float(getattr(layout, f'{sensor}_stamp_delay_s')) for sensor in SENSORS}
     return {sensor: delay for sensor, delay in delays.items() if delay != 0.0}
+
+
+def in_ns(delays_s: Dict[str, float]) -> Dict[str, int]:
+    """{sensor: delay (ns, rounded)} of the non-zero delays (s) in ``delays_s``."""
+    return {sensor: int(round(delay * 1e9)) for sensor, delay in delays_s.items() if delay != 0.0}
 
 
 def corrected(block: SampleBlock, delay_ns: int) -> SampleBlock:

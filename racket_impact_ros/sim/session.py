@@ -16,7 +16,7 @@ import numpy as np
 
 from racket_impact_ros.model.properties import Arm, Ball, Racket, SensorLayout, Strings
 from racket_impact_ros.signal.orientation import mounted_shock_axes, rotation_matrix
-from racket_impact_ros.signal.stamp_delay import stamp_delays_s
+from racket_impact_ros.signal.stamp_delay import in_ns, stamp_delays_s
 from racket_impact_ros.sim.parameters import SensorSet, SimParameters, load_sim_parameters
 from racket_impact_ros.sim.sensors import (NOISE_SEGMENT, adc, anti_alias_sos, segment_draws, sensor_dynamics,
                                            zero_phase)
@@ -197,7 +197,7 @@ class SessionEngine:
         # sensors the layout mounts with another axis on the shock axis send in their own frame
         self._mounting = {s: rotation_matrix(axis) for s, axis in mounted_shock_axes(self.layout).items()}
         # sensors the layout gives a stamp delay stamp their samples that much late
-        self._stamp_delays_ns = {s: int(round(d * 1e9)) for s, d in stamp_delays_s(self.layout).items()}
+        self._stamp_delays_ns = in_ns(stamp_delays_s(self.layout))
         self.timings = {'strokes_s': 0.0, 'samples_s': 0.0}
         integ = self.params.integration
         self._pre_s = max(0.01, 10.0 / self.fs)
