@@ -16,7 +16,11 @@ the threshold (SNR dependent).  The picker instead fits the kink:
    ``z = a + b u + c max(0, u - tau)`` (linear baseline + ramp) over a grid of
    tau at 1/8 sample, refined by a parabola: sub-sample onset; the uncertainty
    is the half-width of the tau interval whose SSE is within one residual
-   variance of the minimum.
+   variance of the minimum. tau is bounded above by the first persistent
+   departure from the local baseline (or, without one, by the first sample
+   above the 10 % threshold): a dispersive bending-wave front reaches the
+   handle as a small wiggle 0.1-0.3 ms before the main rise, and a fit over
+   the whole first lobe would otherwise settle on the main rise.
 
 Bias: none for a force whose onset is linear (ideal half-sine); for a
 force rising as u^p (p > 1, e.g. a Hertzian ball contact F ~ x^1.5) the ramp
@@ -132,7 +136,9 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         jf = d + int(above[0]) if above.shape[0] else max(lob_end - 1, d)
         jf = max(jf, min(d + 2, n - 1))
         jc, sgn = d - 1, sd
+        latest = u[d]      # the residual is beyond thr_d from sample d on: the contact began before it
     else:
+        latest = u[min(jc + 1, n - 1)]   # the first sample above the 10 % threshold follows the onset
         above = np.flatnonzero(sgn * hp[jc + 1:ipk + 1] >= fit_fraction * abs(pk))
         jf = jc + 1 + int(above[0]) if above.shape[0] else ipk
         jf = max(jf, min(jc + 3, n - 1))
@@ -149,7 +155,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         tlo, thi = u[jc] - 0.5 * period, u[min(jc + 1, n - 1)]
     else:
         tlo = max(u[jc] - 0.5e-3, u[min(j0 + 2, jf)])
-        thi = u[max(jf - 1, jc)]
+        thi = min(u[max(jf - 1, jc)], latest)
     if thi <= tlo:
         return fallback
     taus = np.arange(tlo, thi + 1e-12, period / 8.0)

@@ -36,3 +36,17 @@ def test_grip_onset_is_the_contact_start_once_the_front_travel_is_removed(sessio
     assert abs(np.mean(corrected)) < 0.06
     assert np.sqrt(np.mean(corrected ** 2)) < 0.15
     assert np.sqrt(np.mean(corrected ** 2)) < 0.7 * np.sqrt(np.mean(late ** 2))
+
+
+def test_onset_of_hits_whose_front_precedes_a_late_main_rise():
+    """Hits 0.51-0.52 m from the grip end: the front reaches the handle as a small
+    wiggle and the main rise follows ~0.2 ms later. The onset must come from the
+    front (the first persistent departure), not from the main rise: each hit within
+    the 0.2 ms target (locked on the main rise they came 0.17-0.26 ms late)."""
+    plan = SessionPlan.from_preset('default_lab', n_strokes=8, seed=3, location_offset_m=-0.011,
+                                   location_sd_m=0.003, frame_hit_fraction=0.0)
+    near = simulate_session(plan)
+    assert all(0.505 < r['location_from_grip_end_m'] < 0.52 for r in near.truth)
+    errors = _onset_errors_ms(near, ImpactPipeline().detector_config)
+    assert np.max(np.abs(errors)) < 0.2, errors
+    assert np.sqrt(np.mean(errors ** 2)) < 0.12, errors

@@ -1,0 +1,40 @@
+"""The onset picker on a response whose first departure is a small precursor.
+
+A flexural wave is dispersive: at a handle sensor its fastest, high-frequency
+components arrive first as a small wiggle, and the main rise (rigid body and
+low modes) follows a few tenths of a millisecond later. The contact cannot
+have begun after the first sample from which the signal has persistently left
+its baseline, however the kink fit over the whole first lobe would place it.
+"""
+import numpy as np
+
+from racket_impact_ros.signal.onset import pick_onset
+
+FS_HZ = 20000.0
+
+
+def _precursor_then_rise(onset_s: float, gap_s: float, rng: np.random.Generator):
+    """Samples (ns, m/s^2): 40 ms of baseline with noise, a 0.2 ms dip of 5 m/s^2
+    from ``onset_s``, flat for ``gap_s``, then a main rise ~ u^2 to -2000 m/s^2."""
+    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
+    z = 1.0 + rng.normal(0.0, 0.2, t.size)
+    dip = (t >= onset_s) & (t < onset_s + 2e-4)
+    z[dip] -= 5.0 * np.sin(np.pi * (t[dip] - onset_s) / 2e-4)
+    u = np.clip(t - onset_s - 2e-4 - gap_s, 0.0, None)
+    z -= 2000.0 * np.minimum(u / 1.5e-3, 1.0) ** 2
+    return np.round(t * 1e9).astype(np.int64), z
+
+
+def test_onset_is_not_after_the_first_departure():
+    rng = np.random.default_rng(3)
+    errors = []
+    for k in range(12):
+        onset = 1.3e-5 * k             # sub-sample positions of the contact start
+        t_ns, z = _precursor_then_rise(onset, 1.5e-4, rng)
+        est = pick_onset(t_ns, z, int(1e-3 * 1e9), FS_HZ)
+        errors.append(est.onset_ns * 1e-9 - onset)
+    errors = np.array(errors) * 1e3
+    # the main rise starts 0.35 ms after the contact; the precursor's first
+    # sample beyond the noise is within 0.1 ms of it
+    assert np.all(errors < 0.1), errors
+    assert np.all(errors > -0.15), errors
