@@ -65,7 +65,7 @@ import numpy as np
 from scipy import signal as sps
 
 from racket_impact_ros.model.bending_wave import WaveTravel
-from racket_impact_ros.signal.onset import OnsetEstimate, pick_onset
+from racket_impact_ros.signal.onset import FRONT_METHODS, OnsetEstimate, pick_onset
 from racket_impact_ros.signal.orientation import SHOCK_AXIS_CHOICES, racket_from_sensor
 from racket_impact_ros.signal.ring_buffer import (FLAG_GAP_BEFORE, FLAG_NONFINITE, FLAG_SATURATED, Committed,
                                                   SensorBuffer)
@@ -865,7 +865,7 @@ class ImpactDetector:
                              contact_time_s=cfg.contact_time_s)
         if est is None:
             est = OnsetEstimate(T, max(2.0 / fs, cfg.onset_search_s / 2), 'trigger', 0.0, 0.0)
-        if est.method == 'ramp_fit' and cand.sensor == cfg.primary and cfg.primary_wave is not None:
+        if est.method in FRONT_METHODS and cand.sensor == cfg.primary and cfg.primary_wave is not None:
             est = dataclasses.replace(est, onset_ns=est.onset_ns - int(round(cfg.primary_wave.delay_s(fs) * 1e9)),
                                       uncertainty_s=math.hypot(est.uncertainty_s, cfg.primary_wave.sigma_s(fs)))
         return est

@@ -42,11 +42,16 @@ import numpy as np
 from scipy import signal as sps
 
 
+#: Methods whose onset is the first arrival of the response (a handle sensor's then lags
+#: the contact by the bending-wave front's travel); 'halfsine_fit' fits the main lobe.
+FRONT_METHODS = ('ramp_fit', 'departure')
+
+
 @dataclass
 class OnsetEstimate:
     onset_ns: int
     uncertainty_s: float
-    method: str            # 'ramp_fit', 'halfsine_fit', 'threshold' (fallback)
+    method: str            # 'ramp_fit', 'halfsine_fit'; fallbacks 'departure', 'threshold'
     peak_mps2: float       # first-lobe peak of the high-passed shock axis (signed)
     noise_mps2: float      # high-passed noise sigma before the impact
 
@@ -137,6 +142,9 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         jf = max(jf, min(d + 2, n - 1))
         jc, sgn = d - 1, sd
         latest = u[d]      # the residual is beyond thr_d from sample d on: the contact began before it
+        # when the kink fit cannot settle (a front that swings both ways within a sample
+        # or two), the departure itself is a better onset than the main lobe's threshold
+        fallback = OnsetEstimate(int(round(times_ns[d] - 0.5e9 * period)), max(period, 1e-4), 'departure', pk, sigma)
     else:
         latest = u[min(jc + 1, n - 1)]   # the first sample above the 10 % threshold follows the onset
         above = np.flatnonzero(sgn * hp[jc + 1:ipk + 1] >= fit_fraction * abs(pk))

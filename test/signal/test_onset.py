@@ -6,9 +6,17 @@ low modes) follows a few tenths of a millisecond later. The contact cannot
 have begun after the first sample from which the signal has persistently left
 its baseline, however the kink fit over the whole first lobe would place it.
 """
-import numpy as np
+from pathlib import Path
 
+import numpy as np
+import pytest
+
+from racket_impact_ros.bag import open_bag
+from racket_impact_ros.pipeline import ImpactPipeline
+from racket_impact_ros.signal.detect import detect_offline
 from racket_impact_ros.signal.onset import pick_onset
+
+BAGS = Path(__file__).resolve().parents[2] / 'bags'
 
 FS_HZ = 20000.0
 
@@ -38,3 +46,19 @@ def test_onset_is_not_after_the_first_departure():
     # sample beyond the noise is within 0.1 ms of it
     assert np.all(errors < 0.1), errors
     assert np.all(errors > -0.15), errors
+
+
+@pytest.mark.parametrize('bag_name', ['clean_centre_mcap', 'across_face_sqlite3'])
+def test_corpus_onsets_at_20khz_within_target(bag_name):
+    """Every stroke of the 20 kHz lab-sensor bags, the tip hit that saturates the grip
+    included, has its onset within the 0.2 ms target of the contact start. (The tip
+    hit's front swings both ways within two samples, so the kink fit cannot settle;
+    the onset then falls back to the first departure, not to the main lobe 1 ms on.)"""
+    with open_bag(BAGS / bag_name) as bag:
+        streams = bag.read_sensor_streams()
+        truth = bag.read_truth()
+    onsets = np.array([w.onset_ns for w in detect_offline(streams, ImpactPipeline().detector_config)], np.int64)
+    assert onsets.size == len(truth)
+    for record in truth:
+        error_ms = np.min(np.abs(onsets - record['impact_time_ns'])) * 1e-6
+        assert error_ms < 0.2, (record['location_from_grip_end_m'], error_ms)
