@@ -202,8 +202,8 @@ a large part of its range), ``multimodal``, ``low_sample_rate`` (a sensor
 below ``min_sample_rate_hz`` or too slow for the common low-pass),
 ``short_window`` (a window ends before ``window_post_s``), ``nan_samples``,
 ``missing_sensor:<name>`` / ``unusable_sensor:<name>``, ``unsorted_times``,
-``not_converged``, ``high_residual`` (the model explains less than
-1 - ``high_residual_fraction`` of a sensor's signal), ``low_snr``,
+``not_converged``, ``high_residual`` and ``high_residual:<s>`` (the model explains
+less than 1 - ``high_residual_fraction`` of sensor s's signal), ``low_snr``,
 ``insufficient_data`` (nothing to fit: all numbers NaN), ``saturated:<s>``,
 ``gain_off_prior:<s>`` / ``modal_scale_off_prior:<s>``, ``modal_location_shift_off_prior``,
 ``inconsistent_sensors``. ``residual_rms_mps2`` is in the fit's domain (m/s
@@ -1518,8 +1518,7 @@ class ImpactEstimator:
             flags.append('not_converged')
         for name, st in stats.items():
             if st['rel'] > self.high_residual_fraction:
-                flags.append('high_residual')
-                break
+                flags += ['high_residual', f'high_residual:{name}']
         nuisance = self._nuisance_report(preps, theta, cov_all, prior, flags)
         dof_tot = sum(st['dof'] for st in stats.values())
         chi2 = sum(st['rss'] / sigma[n] ** 2 for n, st in stats.items()) / max(dof_tot, 1)

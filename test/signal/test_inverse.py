@@ -167,6 +167,23 @@ def test_missing_sensor_uses_the_other(est):
     assert math.isfinite(e.location_m)
 
 
+def test_high_residual_names_the_sensor_the_model_misses():
+    """A wrist whose impact response has the opposite sign of the model's (a gain cannot
+    flip it) gives high_residual:wrist, while the grip, which the model describes, gets
+    no flag of its own: the robust estimator (nuisances on) down-weights the wrist."""
+    est = ImpactEstimator(S.waveforms, S.FACE)
+    rng = np.random.default_rng(8)
+    times, acc, fs, _ = S.measure(0.5, 30.0, rng, onset_error_s=0.0, swing=False)
+    clean = est.estimate(times, acc, fs)
+    assert not any(f.startswith('high_residual') for f in clean.flags)
+    post = times['wrist'] >= 0.0
+    acc['wrist'][post, 2] *= -1.0
+    e = est.estimate(times, acc, fs)
+    assert 'high_residual:wrist' in e.flags and 'high_residual' in e.flags
+    assert 'high_residual:grip' not in e.flags
+    assert e.relative_residual['wrist'] > est.high_residual_fraction > e.relative_residual['grip']
+
+
 def test_low_sample_rate_flagged(est):
     rng = np.random.default_rng(6)
     e = est.estimate(*S.measure(0.5, 30.0, rng, fs=2000.0, sensor_bw_hz=800.0, onset_error_s=0.0)[:3])
