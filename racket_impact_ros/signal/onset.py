@@ -20,7 +20,10 @@ the threshold (SNR dependent).  The picker instead fits the kink:
    departure from the local baseline (or, without one, by the first sample
    above the 10 % threshold): a dispersive bending-wave front reaches the
    handle as a small wiggle 0.1-0.3 ms before the main rise, and a fit over
-   the whole first lobe would otherwise settle on the main rise.
+   the whole first lobe would otherwise settle on the main rise. When the
+   fit cannot settle (a front swinging both ways within two samples), the
+   onset is the departure itself, half a sample before the first departed
+   sample (method 'departure').
 
 Bias: none for a force whose onset is linear (ideal half-sine); for a
 force rising as u^p (p > 1, e.g. a Hertzian ball contact F ~ x^1.5) the ramp
