@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -109,6 +109,25 @@ class WindowEstimate:
         return all(mine[2] == theirs[2] and np.array_equal(mine[0], theirs[0], equal_nan=True)
                    and np.array_equal(mine[1], theirs[1], equal_nan=True)
                    for mine, theirs in ((self.inputs[s], inputs[s]) for s in inputs))
+
+
+class StageClock:
+    """Wall time (``time.perf_counter``) and CPU time of the calling thread
+    (``time.thread_time``) since it was made, both in s; the CPU clock is read inside
+    the wall interval, so the CPU time never exceeds the wall time."""
+
+    def __init__(self) -> None:
+        self._wall0, self._cpu0 = time.perf_counter(), time.thread_time()
+
+    def include(self, wall_s: float, cpu_s: float) -> None:
+        """Count an earlier stage's wall and CPU time (s) as part of this interval."""
+        self._wall0 -= wall_s
+        self._cpu0 -= cpu_s
+
+    def elapsed(self) -> Tuple[float, float]:
+        """(wall s, CPU s) so far."""
+        cpu = time.thread_time() - self._cpu0
+        return time.perf_counter() - self._wall0, cpu
 
 
 def _finite_or_none(value) -> Optional[float]:
@@ -225,7 +244,7 @@ class ImpactPipeline:
         """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``).
         With a ``prediction_helper``, the predictions at the estimate are made there while the
         estimator finishes (its consistency refits) and the prediction at the truth is made here."""
-        started, started_cpu = time.perf_counter(), time.thread_time()
+        clock = StageClock()
         helper = self.prediction_helper
         submitted = []
 
@@ -238,9 +257,8 @@ class ImpactPipeline:
         at_truth = self._predict_at_truth(truth) if truth is not None else None
         points = helper.collect() if any(submitted) else None
         prediction, sigma = self._predict_with_sigma(estimate, points) if estimate.ok else (None, None)
-        cpu_s = time.thread_time() - started_cpu   # read before the wall clock: the CPU interval lies inside
-        return WindowEstimate(estimate, prediction, sigma, inputs, time.perf_counter() - started, truth, at_truth,
-                              cpu_s=cpu_s)
+        wall_s, cpu_s = clock.elapsed()
+        return WindowEstimate(estimate, prediction, sigma, inputs, wall_s, truth, at_truth, cpu_s=cpu_s)
 
     def warm_up(self, rate_hz: float = WARM_UP_RATE_HZ) -> ImpactResult:
         """Run both stages once on a synthetic impact and return its result: the forward
@@ -279,7 +297,7 @@ class ImpactPipeline:
         early: the estimate stage already run on this impact's early window; used only when
         it read exactly the samples this window holds up to the estimator's input horizon.
         """
-        started, started_cpu = time.perf_counter(), time.thread_time()
+        clock = StageClock()
         flags = list(window.flags)
         measured, times, rates = self._measured(window)
         low_rate = any(rate < MIN_FIDELITY_RATE_HZ for rate in rates.values())
@@ -289,8 +307,7 @@ class ImpactPipeline:
         if early is None or not early.read_the_same(inputs):
             early = self._estimate_stage(inputs, truth)
         else:
-            started -= early.elapsed_s   # processing_time_s / processing_cpu_s: both stages
-            started_cpu -= early.cpu_s
+            clock.include(early.elapsed_s, early.cpu_s)   # processing_time_s / processing_cpu_s: both stages
         estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))
         flags.extend(f for f in estimate.flags if f not in flags)
         event = {
@@ -327,8 +344,8 @@ class ImpactPipeline:
         if truth is not None:
             event['prediction_at_truth'] = early.prediction_at_truth if early.truth == truth \
                 else self._predict_at_truth(truth)
-        event['processing_cpu_s'] = time.thread_time() - started_cpu   # before the wall clock (inside it)
-        event['processing_time_s'] = time.perf_counter() - started
+        wall_s, event['processing_cpu_s'] = clock.elapsed()
+        event['processing_time_s'] = wall_s
         return ImpactResult(event=event, waveforms=waveforms)
 
     def _measured(self, window: ImpactWindow):

@@ -8,8 +8,8 @@ Coordinates along the racket's long axis are distances from the grip end (m).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Optional, Tuple
+from dataclasses import dataclass, field, fields
+from typing import Any, Dict, Optional, Tuple
 
 
 def quantity(unit: str, lo: float, hi: float, default=None, **extra):
@@ -190,3 +190,9 @@ class SensorLayout:
     grip_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)
     wrist_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)
     elbow_stamp_delay_s: float = quantity('s', -MAX_STAMP_DELAY_S, MAX_STAMP_DELAY_S, default=0.0)
+
+    def per_sensor_changes(self, suffix: str) -> Dict[str, Any]:
+        """{sensor: its ``<sensor><suffix>`` field} for the sensors where that field differs
+        from its default (e.g. '_shock_axis': the sensors not mounted with +z on the shock axis)."""
+        return {f.name[:-len(suffix)]: getattr(self, f.name) for f in fields(self)
+                if f.name.endswith(suffix) and getattr(self, f.name) != f.default}

@@ -19,7 +19,6 @@ from typing import Dict, Tuple
 import numpy as np
 
 from racket_impact_ros.model.properties import SHOCK_AXIS_CHOICES, SensorLayout
-from racket_impact_ros.streams import SENSORS
 
 __all__ = ['SHOCK_AXIS_CHOICES', 'mounted_shock_axes', 'racket_from_sensor', 'rotation_matrix']
 
@@ -50,5 +49,4 @@ def rotation_matrix(shock_axis: str) -> np.ndarray:
 
 def mounted_shock_axes(layout: SensorLayout) -> Dict[str, str]:
     """{sensor: its signed axis on the shock axis} of the layout's sensors not mounted with +z there."""
-    axes = {sensor: getattr(layout, f'{sensor}_shock_axis') for sensor in SENSORS}
-    return {sensor: axis for sensor, axis in axes.items() if axis != '+z'}
+    return layout.per_sensor_changes('_shock_axis')

@@ -18,15 +18,14 @@ from typing import Dict
 import numpy as np
 
 from racket_impact_ros.model.properties import MAX_STAMP_DELAY_S, SensorLayout
-from racket_impact_ros.streams import SENSORS, SampleBlock
+from racket_impact_ros.streams import SampleBlock
 
 __all__ = ['MAX_STAMP_DELAY_S', 'stamp_delays_s', 'in_ns', 'corrected']
 
 
 def stamp_delays_s(layout: SensorLayout) -> Dict[str, float]:
     """{sensor: its stamp delay (s)} of the layout's sensors whose delay is not zero."""
-    delays = {sensor: float(getattr(layout, f'{sensor}_stamp_delay_s')) for sensor in SENSORS}
-    return {sensor: delay for sensor, delay in delays.items() if delay != 0.0}
+    return {sensor: float(delay) for sensor, delay in layout.per_sensor_changes('_stamp_delay_s').items()}
 
 
 def in_ns(delays_s: Dict[str, float]) -> Dict[str, int]:
