@@ -2,6 +2,9 @@
 # Adult male, 73 kg, 1.78 m: segment masses, lengths, centres of mass and
 # radii of gyration from de Leva's (1996) adjustment of Zatsiorsky's data.
 # shoulder_torque_nm drives the swing model v = L_X sqrt(pi N_s / I_s).
+# hand_radius_of_gyration_m (used only by a layout whose wrist sensor sits on
+# the wrist joint behind the hand): de Leva's hand, 62.8 % of its 86.2 mm
+# segment (wrist joint centre to the third metacarpal head), sagittal axis.
 /**:
   ros__parameters:
     arms:
@@ -17,3 +20,4 @@
         upper_arm_com_from_shoulder_m: 0.16
         upper_arm_radius_of_gyration_m: 0.078
         shoulder_torque_nm: 56.9
+        hand_radius_of_gyration_m: 0.054

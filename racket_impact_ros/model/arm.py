@@ -47,9 +47,15 @@ class ArmChain:
     J_b: float
 
     @classmethod
-    def from_arm(cls, arm: Arm) -> 'ArmChain':
-        """Chain parameters from an Arm preset (radii of gyration about own CoM)."""
-        m1, m2, a_a = arm.forearm_mass_kg, arm.hand_mass_kg, arm.forearm_length_m
+    def from_arm(cls, arm: Arm, include_hand: bool = True) -> 'ArmChain':
+        """Chain parameters from an Arm preset (radii of gyration about own CoM).
+
+        include_hand=False: the forearm and upper arm alone, driven at the
+        forearm's distal end (the wrist joint) by a hand that grips the racket
+        and is counted with it (``SensorLayout.wrist_joint_behind_hand_m``).
+        """
+        m1, a_a = arm.forearm_mass_kg, arm.forearm_length_m
+        m2 = arm.hand_mass_kg if include_hand else 0.0
         c1, k1 = arm.forearm_com_from_elbow_m, arm.forearm_radius_of_gyration_m
         m_a = m1 + m2
         b_a = (m1 * c1 + m2 * a_a) / m_a  # Eq 14 with the forearm's own CoM at c1

@@ -27,7 +27,8 @@ from racket_impact_ros.model.energy import (ball_speed_out_mps, ball_string_loss
                                             rebound_power_coefficient, swing_inertia_kgm2, vibration_energy_j)
 from racket_impact_ros.model.modal import ModalModel, modal_model
 from racket_impact_ros.model.properties import Arm, Ball, Racket, SensorLayout, Strings
-from racket_impact_ros.model.reduced_mass import SystemMass, free_racket, racket_arm_system
+from racket_impact_ros.model.reduced_mass import (SystemMass, free_racket, racket_arm_system,
+                                                  racket_hand_joint_system)
 from racket_impact_ros.model.restoring import (RestoringLaw, SeriesTable, build_series_table, law_from_config,
                                                stringbed_law)
 from racket_impact_ros.model.shock import modal_acceleration, shock_peak_force_eq28, tissue_filtered_acceleration
@@ -180,8 +181,7 @@ class Predictor:
         self.wrist_damping = self.grip_damping * layout.wrist_damping_factor
         self._sensor_phi = np.stack([self.modes.shape_at(self.grip_sensor_m), self.modes.shape_at(self.hand_grip_m)])
         self._sensor_damping = np.stack([self.grip_damping, self.wrist_damping])
-        self._elbow_per_hand_force = self.chain.elbow_accel_per_hand_force()
-        self.elbow_per_wrist = float(self.hand_mass_kg * self._elbow_per_hand_force)
+        self.wrist_point_m, self.wrist_system, self.elbow_per_wrist = self._wrist_body(racket, arm, layout)
         self.tissue: Optional[TissueSDOF] = None
         if layout.wrist_model == 'tissue':
             self.tissue = TissueSDOF(layout.wrist_tissue_frequency_hz, layout.wrist_tissue_damping_ratio)
@@ -192,9 +192,29 @@ class Predictor:
         self.swing_inertia_kgm2 = swing_inertia_kgm2(arm, racket, self.hand_grip_m)
         self._base_flags = ['wrist_tissue_sdof' if self.tissue is not None else 'wrist_racket_motion_at_hand',
                             'elbow_rigid_body_only' if layout.elbow_model == 'paper' else 'elbow_rigid_chain']
+        if layout.wrist_joint_behind_hand_m > 0.0:
+            self._base_flags.append('wrist_at_joint_behind_hand')
         if self.modes.source == 'beam_model':
             self._base_flags.append('modes_from_beam_model')
         self._numerical = lru_cache(maxsize=256)(self._numerical_uncached)
+
+    def _wrist_body(self, racket: Racket, arm: Arm, layout: SensorLayout):
+        """(wrist sensor position m from the grip end, the rigid body whose motion
+        there it reads, kappa = elbow / wrist acceleration of the chain it drives).
+
+        Paper: P1 on the racket + M_H system. Wrist joint behind the hand
+        (``layout.wrist_joint_behind_hand_m`` > 0): the joint on the racket +
+        gripping hand + hinged forearm-and-upper-arm body, whose chain (the arm
+        without the hand) the joint drives."""
+        behind = float(layout.wrist_joint_behind_hand_m)
+        if behind <= 0.0:
+            return self.hand_grip_m, self.system, float(self.hand_mass_kg * self.chain.elbow_accel_per_hand_force())
+        chain = ArmChain.from_arm(arm, include_hand=False)
+        chain_mass = chain.effective_mass_at_hand()
+        joint = self.hand_grip_m - behind
+        body = racket_hand_joint_system(racket, arm.hand_mass_kg, arm.hand_mass_kg * arm.hand_radius_of_gyration_m ** 2,
+                                        self.hand_grip_m, chain_mass, joint)
+        return joint, body, float(chain_mass * chain.elbow_accel_per_hand_force())
 
     # ----------------------------------------------------------------- checks
     def location_flags(self, location_m: float) -> List[str]:
@@ -250,7 +270,7 @@ class Predictor:
         t_c, s0 = state.contact.contact_time_s, state.peak_force_n
         pulse = np.where((t_s >= 0.0) & (t_s <= t_c), s0 * np.sin(np.pi * np.clip(t_s, 0.0, t_c) / t_c), 0.0)
         rigid_grip = self.system.rigid_accel_per_force(location_m, self.grip_sensor_m)
-        rigid_wrist = self.system.rigid_accel_per_force(location_m, self.hand_grip_m)
+        rigid_wrist = self.wrist_system.rigid_accel_per_force(location_m, self.wrist_point_m)
         wrist_rigid = pulse * rigid_wrist
         if self.tissue is None:  # the paper's wrist: the racket's own motion at P1
             modal = modal_acceleration(t_s, s0, t_c, self.modes.omega_rad_s, self._sensor_damping,
@@ -280,13 +300,14 @@ class Predictor:
         return self._waveforms_from_state(state, location_m, t, onset)
 
     def rigid_accel_per_force(self, location_m: float) -> Dict[str, float]:
-        """Rigid-body acceleration per newton of impact force (1/kg): racket at the grip sensor and at P1.
+        """Rigid-body acceleration per newton of impact force (1/kg): racket at the grip sensor and at the wrist.
 
-        'wrist' is the racket's rigid-body motion at P1 (before any tissue
+        'wrist' is the rigid-body motion at the wrist sensor, P1 of the racket +
+        M_H, or the wrist joint of the gripping-hand body (``_wrist_body``; before any tissue
         filter; the tissue model has H(0) = 1, so it is also the wrist's
         low-frequency gain), 'elbow' the chain's response to it.
         """
-        wrist = float(self.system.rigid_accel_per_force(location_m, self.hand_grip_m))
+        wrist = float(self.wrist_system.rigid_accel_per_force(location_m, self.wrist_point_m))
         return {'grip': float(self.system.rigid_accel_per_force(location_m, self.grip_sensor_m)),
                 'wrist': wrist, 'elbow': wrist * self.elbow_per_wrist}
 

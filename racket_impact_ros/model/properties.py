@@ -111,7 +111,10 @@ class Arm:
 
     Forearm P1-P2 (wrist to elbow) with the hand's mass concentrated at P1;
     upper arm P2-P3 (elbow to shoulder). Radii of gyration are about each
-    segment's own centre of mass.
+    segment's own centre of mass. hand_radius_of_gyration_m (beyond the paper)
+    is used only when the layout puts the wrist sensor on the wrist joint
+    behind the hand (``SensorLayout.wrist_joint_behind_hand_m`` > 0): the
+    hand then grips the handle and turns with it.
     """
 
     name: str
@@ -126,6 +129,7 @@ class Arm:
     upper_arm_com_from_shoulder_m: float = quantity('m', 0.05, 0.35)
     upper_arm_radius_of_gyration_m: float = quantity('m', 0.02, 0.25)
     shoulder_torque_nm: float = quantity('N m', 1.0, 300.0)
+    hand_radius_of_gyration_m: float = quantity('m', 0.01, 0.1, default=0.054)
 
 
 #: signed axes of a sensor's own frame that a layout may put on the shock axis (the face
@@ -162,6 +166,15 @@ class SensorLayout:
     group delay, or a link's fixed latency; negative: stamped early); subtracted from
     its stamps before the sensors are aligned (``signal.stamp_delay``).
 
+    wrist_joint_behind_hand_m (beyond the paper; default 0, the paper's wrist
+    at P1): the wrist sensor sits on the forearm at the wrist joint, this far
+    behind the hand grip point P1 along the racket's long axis. The hand then
+    grips the handle and turns with it (its mass and inertia join the racket),
+    the forearm and upper arm hang on the joint as their own chain's equivalent
+    mass, and the wrist reads that body's rigid-body motion at the joint (the
+    modal part and the tissue filter stay at P1). Only the wrist and elbow
+    waveforms change: the impulse, e_r and the grip keep Kawazoe's M_H at P1.
+
     elbow_model: 'paper' -- the arm chain's rigid-body response to the racket's
     rigid-body motion at P1 only (frame vibrations never reach the elbow; the
     paper leaves the elbow unsolved). 'chain' -- the same rigid two-link chain
@@ -183,6 +196,7 @@ class SensorLayout:
     wrist_model: str = choice(('paper', 'tissue'), default='tissue')
     wrist_tissue_frequency_hz: float = quantity('Hz', 5.0, 300.0, default=40.0)
     wrist_tissue_damping_ratio: float = quantity('1', 0.05, 0.95, default=0.4)
+    wrist_joint_behind_hand_m: float = quantity('m', 0.0, 0.15, default=0.0)
     elbow_model: str = choice(('paper', 'chain'), default='chain')
     grip_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')
     wrist_shock_axis: str = choice(SHOCK_AXIS_CHOICES, default='+z')

@@ -59,3 +59,24 @@ def free_racket(racket: Racket) -> SystemMass:
     """The freely suspended racket (M_H = 0)."""
     return SystemMass(mass_kg=racket.mass_kg, com_m=racket.com_from_grip_end_m,
                       inertia_kgm2=racket.inertia_com_kgm2)
+
+
+def racket_hand_joint_system(racket: Racket, hand_mass_kg: float, hand_inertia_kgm2: float, hand_grip_m: float,
+                             chain_mass_kg: float, joint_m: float) -> SystemMass:
+    """Racket gripped by the hand, hinged at the wrist joint to the rest of the arm (beyond the paper).
+
+    One rigid body: the racket, the hand (``hand_mass_kg`` at P1,
+    ``hand_grip_m`` from the grip end, with its own inertia
+    ``hand_inertia_kgm2`` about its centre of mass, kg m^2: it turns with the
+    handle) and the forearm-and-upper-arm chain's equivalent mass
+    ``chain_mass_kg`` at the wrist joint ``joint_m`` (m from the grip end,
+    negative behind the grip end: the chain is hinged there, so it adds mass
+    but no inertia of its own). Parallel-axis sums, as Eq 24-26 for M_H alone.
+    """
+    masses = np.array([racket.mass_kg, hand_mass_kg, chain_mass_kg], dtype=float)
+    points = np.array([racket.com_from_grip_end_m, hand_grip_m, joint_m], dtype=float)
+    own = np.array([racket.inertia_com_kgm2, hand_inertia_kgm2, 0.0], dtype=float)
+    mass = float(masses.sum())
+    com = float(masses @ points / mass)
+    inertia = float(own.sum() + masses @ (points - com) ** 2)
+    return SystemMass(mass_kg=mass, com_m=com, inertia_kgm2=inertia)

@@ -77,3 +77,56 @@ def test_elbow_acceleration_is_upper_arm_rotation(presets, predictor):
     m, j = chain_mass_matrix_from_preset(presets['arm'])
     expected = presets['arm'].upper_arm_length_m * np.linalg.solve(m, j)[0]
     assert predictor.chain.elbow_accel_per_hand_force() == pytest.approx(expected, rel=1e-10)
+
+
+def hinged_bodies_impulse_response(racket, arm, hand_grip_m, joint_m, impact_m):
+    """Velocities (m/s per N s) of the wrist joint and the elbow just after a unit impulse at
+    ``impact_m``, by impulse-momentum with a Lagrange multiplier for the wrist hinge, written
+    out here: coordinates (y0, phi) of the racket line (a point x moves y0 + x phi) carrying the
+    racket and the gripping hand (mass and own inertia), and (th_b, th_a) of the two-link arm
+    (shoulder fixed, no hand); the hinge makes the forearm's distal end move with the racket
+    line at ``joint_m``."""
+    m = np.zeros((4, 4))
+    for mass, x, own in ((racket.mass_kg, racket.com_from_grip_end_m, racket.inertia_com_kgm2),
+                         (arm.hand_mass_kg, hand_grip_m, arm.hand_mass_kg * arm.hand_radius_of_gyration_m ** 2)):
+        v = np.array([1.0, x, 0.0, 0.0])
+        m += mass * np.outer(v, v)
+        m[1, 1] += own
+    a_b, a_a = arm.upper_arm_length_m, arm.forearm_length_m
+    m[2, 2] += arm.upper_arm_mass_kg * (arm.upper_arm_radius_of_gyration_m ** 2 + arm.upper_arm_com_from_shoulder_m ** 2)
+    v = np.array([0.0, 0.0, a_b, arm.forearm_com_from_elbow_m])
+    m += arm.forearm_mass_kg * np.outer(v, v)
+    m[3, 3] += arm.forearm_mass_kg * arm.forearm_radius_of_gyration_m ** 2
+    c = np.array([1.0, joint_m, -a_b, -a_a])          # hinge: y0 + joint phi = a_b th_b + a_a th_a
+    kkt = np.block([[m, c[:, None]], [c[None, :], np.zeros((1, 1))]])
+    rhs = np.array([1.0, impact_m, 0.0, 0.0, 0.0])    # unit impulse on the racket line at impact_m
+    qdot = np.linalg.solve(kkt, rhs)[:4]
+    return a_b * qdot[2] + a_a * qdot[3], a_b * qdot[2]
+
+
+@pytest.mark.parametrize('behind', [0.04, 0.06, 0.09])
+def test_wrist_on_its_joint_matches_the_hinged_bodies_impulse_equations(presets, behind):
+    """Layout wrist_joint_behind_hand_m > 0: the wrist's and elbow's rigid-body response per
+    newton (= velocity per N s of impulse) against the hinged four-coordinate system above;
+    the grip sensor keeps the paper's racket + M_H, and a hit on the hinged body's centre of
+    percussion about the joint leaves the joint at rest."""
+    import dataclasses
+    from racket_impact_ros.model.predictor import Predictor
+    layout = dataclasses.replace(presets['layout'], wrist_joint_behind_hand_m=behind)
+    pred = Predictor(**{**presets, 'layout': layout})
+    paper = Predictor(**{**presets, 'layout': dataclasses.replace(layout, wrist_joint_behind_hand_m=0.0)})
+    p1 = layout.hand_grip_from_grip_end_m
+    for x in (0.40, 0.47, 0.525, 0.58, 0.65):
+        wrist, elbow = hinged_bodies_impulse_response(presets['racket'], presets['arm'], p1, p1 - behind, x)
+        got = pred.rigid_accel_per_force(x)
+        assert got['wrist'] == pytest.approx(wrist, rel=1e-9, abs=1e-12)
+        assert got['elbow'] == pytest.approx(elbow, rel=1e-9, abs=1e-12)
+        assert got['grip'] == paper.rigid_accel_per_force(x)['grip']
+        # the wrist's long-run velocity change is that rigid response times the impulse (tissue H(0) = 1)
+        t = np.arange(0, 12000) / 40000.0
+        a = pred.waveforms(x, 30.0, t)['wrist']
+        state = pred.shock_state(x, 30.0)
+        impulse = 2 * state.peak_force_n * state.contact.contact_time_s / np.pi
+        dv = np.sum(0.5 * (a[1:] + a[:-1]) * np.diff(t))
+        assert dv == pytest.approx(impulse * wrist, rel=3e-3, abs=1e-3 * impulse / presets['racket'].mass_kg)
+    assert 'wrist_at_joint_behind_hand' in pred.predict(20.0, 10.0, 0.55, support='hand', waveforms=False).to_dict()['flags']

@@ -16,7 +16,13 @@ def system_from_presets(presets, hand_mass):
 
 
 @pytest.mark.parametrize('sensor', ['grip', 'wrist'])
-def test_rigid_shock_vanishes_at_the_centre_of_percussion(presets, predictor, sensor):
+def test_rigid_shock_vanishes_at_the_centre_of_percussion(presets, sensor):
+    """The paper's wrist (at P1, ``wrist_joint_behind_hand_m`` = 0); the wrist on its joint
+    behind the hand is checked against the hinged bodies' impulse equations in test_arm."""
+    import dataclasses
+    from racket_impact_ros.model.predictor import Predictor
+    presets = {**presets, 'layout': dataclasses.replace(presets['layout'], wrist_joint_behind_hand_m=0.0)}
+    predictor = Predictor(**presets)
     total, x_g, i_g = system_from_presets(presets, predictor.hand_mass_kg)
     pivot = presets['layout'].grip_sensor_from_grip_end_m if sensor == 'grip' else \
         presets['layout'].hand_grip_from_grip_end_m
@@ -52,7 +58,10 @@ def test_grip_sensor_centre_of_percussion_for_a_sensor_below_the_system_com(pres
     np.testing.assert_allclose(pred.waveforms(cop, 30.0, t)['grip'], modal, atol=1e-9 * rigid_at_centre)
 
 
-def test_hit_at_system_centre_of_mass_is_pure_translation(presets, predictor):
+def test_hit_at_system_centre_of_mass_is_pure_translation(presets):
+    import dataclasses
+    from racket_impact_ros.model.predictor import Predictor
+    predictor = Predictor(**{**presets, 'layout': dataclasses.replace(presets['layout'], wrist_joint_behind_hand_m=0.0)})
     total, x_g, _ = system_from_presets(presets, predictor.hand_mass_kg)
     coef = predictor.rigid_accel_per_force(x_g)
     assert coef['grip'] == pytest.approx(1 / total) and coef['wrist'] == pytest.approx(1 / total)

@@ -63,9 +63,11 @@ def test_numerically_integrated_base_excited_oscillator_agrees(f):
     assert sine_amplitude(t, absolute, f) == pytest.approx(analytic_t(f), rel=1e-4)
 
 
-def test_filtered_shock_matches_ode_integration_of_the_paper_wrist(presets, predictor, paper_predictor):
-    """Tissue wrist = ODE of the SDOF driven by the paper's wrist waveform (independent integration)."""
+def test_filtered_shock_matches_ode_integration_of_the_paper_wrist(presets, paper_predictor):
+    """Tissue wrist = ODE of the SDOF driven by the paper's wrist waveform (independent integration);
+    both at P1 (``wrist_joint_behind_hand_m`` = 0)."""
     x, v = 0.49, 28.0
+    predictor = Predictor(**{**presets, 'layout': dataclasses.replace(presets['layout'], wrist_joint_behind_hand_m=0.0)})
     tissue = predictor.tissue
     wn, z = tissue.omega_rad_s, tissue.damping_ratio
 
@@ -124,9 +126,9 @@ def test_tissue_conserves_the_rigid_body_content(predictor, paper_predictor):
     dv_tissue = np.trapezoid(a_tissue, t) if hasattr(np, 'trapezoid') else np.trapz(a_tissue, t)
     state = predictor.shock_state(x, v)
     impulse = 2 * state.peak_force_n * state.contact.contact_time_s / np.pi
-    expected = impulse * predictor.rigid_accel_per_force(x)['wrist']
-    assert dv_paper == pytest.approx(expected, rel=2e-3)
-    assert dv_tissue == pytest.approx(expected, rel=2e-3)
+    assert paper_predictor.shock_state(x, v).peak_force_n == state.peak_force_n   # same contact
+    assert dv_paper == pytest.approx(impulse * paper_predictor.rigid_accel_per_force(x)['wrist'], rel=2e-3)
+    assert dv_tissue == pytest.approx(impulse * predictor.rigid_accel_per_force(x)['wrist'], rel=2e-3)
     # a slow (2.5 Hz) pulse passes unchanged: T -> 1 as f -> 0
     tissue = TissueSDOF(FN, ZETA)
     t_slow = np.linspace(0.0, 0.4, 2001)
