@@ -41,19 +41,26 @@ amplitude. Hence, by default:
 * **nuisance parameters with priors** (profiled in the same least squares;
   their uncertainty enters the reported covariance): a modal time scale
   ``alpha`` (prior sigma ``time_scale_prior_sigma``: modal periods and decay
-  of the hand-held frame), a pulse-duration scale ``beta``
+  of the hand-held frame; at most ``max_time_scale_above`` above 1, i.e. the
+  held frame ringing at most 5 % faster than the free one, since a hand
+  lowers the frequencies), a pulse-duration scale ``beta``
   (``contact_time_prior_sigma``), a gain per sensor (ln-normal,
   ``gain_prior_sigma``: grip 5 %, wrist 50 %) and a modal-amplitude scale per
   sensor whose rigid-body part is known (``modal_scale_prior_sigma``; grip
   only by default), and a shift of the impact location seen by the modal
-  part of the split sensors (``modal_location_shift_prior_sigma_m``, 15 mm):
+  part of the split sensors (``modal_location_shift_prior_sigma_m``, 35 mm):
   the model's modal part at x + delta, its rigid part at x. Held, the
   frame's mode shapes are not the free-free ones (the paper notes that the
-  hand moves the handle node; the face node moves too), and the grip's
-  modal amplitude changes sign at that node, so a face node off by a
-  centimetre or two would otherwise move the location estimate by as much
-  (on simulated hand-held sessions: location RMS 18-20 -> 14-16 mm over
-  four sets of seeds, speed RMS +0.3 points on average). The rigid/modal split needs ``rigid_forward``; 'auto'
+  hand moves the handle node; the face node moves too), the model's own
+  free-free shapes are a uniform beam's fitted to the racket's mass
+  properties and frequencies, not the frame's, and the grip's modal
+  amplitude changes sign at the face node, so a node off by a few
+  centimetres would otherwise move the location estimate by as much. The
+  rigid-body parts (the grip's velocity step, the wrist on its joint) fix
+  x; the modal part is allowed its own location within a few centimetres
+  (on simulated hand-held sessions, with the time scale bound below:
+  location RMS 15.8-16.3 mm with 15 mm, 10.2-11.7 mm with 35 mm over four
+  sets of seeds, speed RMS 5.1-5.3 -> 4.5-5.1 %). The rigid/modal split needs ``rigid_forward``; 'auto'
   takes it from a Kawazoe predictor's public ``shock_state`` and
   ``rigid_accel_per_force`` (``rigid_part_of``). The fitted values are in
   ``Estimate.nuisance``; a value beyond 2.5 prior sigmas is flagged
@@ -331,13 +338,14 @@ class ImpactEstimator:
                  reweight_iterations: int = 1, reweight_ratio: float = 1.5, model_error_fraction: float = 1e-3,
                  validate_surrogate: bool = True,
                  domain: str = 'velocity',
-                 max_time_scale_deviation: float = 0.2, time_scale_prior_sigma: float = 0.1,
+                 max_time_scale_deviation: float = 0.2, max_time_scale_above: float = 0.05,
+                 time_scale_prior_sigma: float = 0.1,
                  grid_time_scales: Sequence[float] = (0.9, 1.0, 1.1),
                  gain_prior_sigma: Optional[Mapping[str, float]] = None,
                  saturation_run: int = 3, baseline_degree: int = 1,
                  rigid_forward: Any = 'auto', modal_scale_prior_sigma: Optional[Mapping[str, float]] = None,
                  xtol: float = 1e-5, ftol: float = 1e-6, contact_time_prior_sigma: float = 0.08,
-                 modal_location_shift_prior_sigma_m: float = 0.015,
+                 modal_location_shift_prior_sigma_m: float = 0.035,
                  consistency_check: bool = True, consistency_max_iter: int = 10, chi2_tol: float = 0.01,
                  first_pass_max_iter: int = 8, input_margin_s: float = 0.0005,
                  cache_key: Any = None, cache: Optional[bool] = None, cache_dir: Optional[os.PathLike] = None):
@@ -357,6 +365,7 @@ class ImpactEstimator:
             ('mismatch_fraction', 0.0 <= mismatch_fraction < 10, mismatch_fraction),
             ('domain', domain in ('velocity', 'acceleration'), domain),
             ('max_time_scale_deviation', 0.0 <= max_time_scale_deviation <= 0.5, max_time_scale_deviation),
+            ('max_time_scale_above', 0.0 <= max_time_scale_above <= 0.5, max_time_scale_above),
             ('time_scale_prior_sigma', time_scale_prior_sigma >= 0.0, time_scale_prior_sigma),
             ('saturation_run', int(saturation_run) >= 2, saturation_run),
             ('input_margin_s', 0.0 <= input_margin_s <= 0.1, input_margin_s),
@@ -392,10 +401,15 @@ class ImpactEstimator:
         self.model_error_fraction = float(model_error_fraction)
         self.domain = domain
         self.max_time_scale_deviation = float(max_time_scale_deviation)
+        #: alpha - 1 at most this (<= max_time_scale_deviation): a held frame rings slower than
+        #: the free one (the hand adds mass; paper 8.2: the frequency drops slightly when
+        #: held), so faster only within the modal data's own uncertainty
+        self.max_time_scale_above = min(float(max_time_scale_above), self.max_time_scale_deviation)
         self.time_scale_prior_sigma = float(time_scale_prior_sigma)
         self.fit_time_scale = self.max_time_scale_deviation > 0 and self.time_scale_prior_sigma > 0
         dev = self.max_time_scale_deviation
-        self.grid_time_scales = tuple(sorted({float(a) for a in grid_time_scales if abs(a - 1.0) <= dev} | {1.0})) \
+        self.grid_time_scales = tuple(sorted({float(a) for a in grid_time_scales
+                                              if -dev <= a - 1.0 <= self.max_time_scale_above} | {1.0})) \
             if self.fit_time_scale else (1.0,)
         gains = dict(DEFAULT_GAIN_PRIOR_SIGMA)
         if gain_prior_sigma is not None:
@@ -1158,7 +1172,7 @@ class ImpactEstimator:
         dev = max(self.max_time_scale_deviation, 1e-9)
         cdev = max(min(4.0 * self.contact_time_prior_sigma, 0.4), 1e-9)
         lb = [lo, vlo, -smax, 1.0 - dev, 1.0 - cdev]
-        ub = [hi, vhi, smax, 1.0 + dev, 1.0 + cdev]
+        ub = [hi, vhi, smax, 1.0 + min(max(self.max_time_scale_above, 1e-9), dev), 1.0 + cdev]
         for table in (self.gain_prior_sigma, self.modal_scale_prior_sigma):
             for p in preps:
                 lim = max(4.0 * table.get(p.name, 0.0), 1e-9)

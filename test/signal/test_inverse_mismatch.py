@@ -70,8 +70,10 @@ def test_mismatch_location_bias_bounded(rows):
     assert np.sqrt(np.mean(dx ** 2)) < 0.015      # m, the face is 0.32 m long
 
 
-@pytest.mark.xfail(strict=False, reason='known weakness: the location sigma does not contain that systematic bias')
 def test_mismatch_location_uncertainty_honest(rows):
+    """The location sigma contains the bias the mismatch leaves (or the estimate is flagged):
+    the modal location shift's 35 mm prior lets the modal part see its own node (an xfail
+    while that prior was 15 mm)."""
     zx = np.array([abs(e.location_m - x) / e.location_sigma_m for x, v, e in rows])
     assert np.mean((zx < 3) | np.array([_flagged(e) for _, _, e in rows])) >= 0.8
 
