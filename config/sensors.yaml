@@ -14,14 +14,12 @@
 #                          chain's equivalent mass there), and the wrist reads
 #                          that body's rigid motion at the joint (modes and
 #                          tissue filter still from P1). 0 = the wrist at P1.
-#                          paper_layout: 0.06 m, from anatomy (the grip's centre
-#                          mid-palm, about half a 108 mm palm in front of the
-#                          wrist crease, the joint centre and a strapped sensor
-#                          within about 1 cm of the crease; de Leva puts the
-#                          hand's centre of mass 68 mm from the joint centre):
-#                          5-7 cm. 0.05 / 0.06 / 0.07 were tried on simulated
-#                          sessions (README, inverse estimate); 0.06 is the
-#                          middle of the anatomical range and scored best.
+#                          paper_layout: 0.068 m, from anatomy: de Leva's
+#                          (1996) hand has its centre of mass 79 % of the
+#                          86.2 mm wrist-joint-centre-to-MET3 length from the
+#                          joint, and P1 (Kawazoe's hand grip point) is the
+#                          hand's centre. 0.05 / 0.06 / 0.07 were tried on
+#                          simulated sessions (README, inverse estimate).
 #   elbow_model 'paper'  : rigid arm chain driven by the racket's rigid-body
 #                          motion at P1 only (flag elbow_rigid_body_only).
 #   elbow_model 'chain'  : the same rigid chain driven by the predicted wrist
@@ -78,7 +76,7 @@
         wrist_model: tissue
         wrist_tissue_frequency_hz: 40.0
         wrist_tissue_damping_ratio: 0.4
-        wrist_joint_behind_hand_m: 0.06
+        wrist_joint_behind_hand_m: 0.068
         elbow_model: chain
       paper_layout_kawazoe_arm:
         description: "Same positions, Kawazoe's own arm reading: wrist = racket motion at P1 (Eq 29 + 30), elbow = rigid-body chain only"
