@@ -16,7 +16,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -198,7 +198,7 @@ class Predictor:
             self._base_flags.append('modes_from_beam_model')
         self._numerical = lru_cache(maxsize=256)(self._numerical_uncached)
 
-    def _wrist_body(self, racket: Racket, arm: Arm, layout: SensorLayout):
+    def _wrist_body(self, racket: Racket, arm: Arm, layout: SensorLayout) -> Tuple[float, SystemMass, float]:
         """(wrist sensor position m from the grip end, the rigid body whose motion
         there it reads, kappa = elbow / wrist acceleration of the chain it drives).
 
