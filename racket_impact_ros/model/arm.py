@@ -97,6 +97,11 @@ class ArmChain:
         """Acceleration of the elbow P2 per newton at the hand (m/s^2/N): a_b theta_b''."""
         return float(self.a_b * self.angular_accel_per_hand_force()[0])
 
+    def elbow_per_hand_acceleration(self) -> float:
+        """kappa: elbow acceleration per unit acceleration of the driven end (1), M_H a_b theta_b''
+        per newton there (the chain driven at P1, or at the wrist joint without the hand)."""
+        return float(self.effective_mass_at_hand() * self.elbow_accel_per_hand_force())
+
     def elbow_force_eq16(self, s1_n: np.ndarray) -> np.ndarray:
         """Shock force S2 (N) at the elbow from S1 at the hand (Eq 16, m_a corrected).
 

@@ -208,13 +208,12 @@ class Predictor:
         without the hand) the joint drives."""
         behind = float(layout.wrist_joint_behind_hand_m)
         if behind <= 0.0:
-            return self.hand_grip_m, self.system, float(self.hand_mass_kg * self.chain.elbow_accel_per_hand_force())
+            return self.hand_grip_m, self.system, self.chain.elbow_per_hand_acceleration()
         chain = ArmChain.from_arm(arm, include_hand=False)
-        chain_mass = chain.effective_mass_at_hand()
         joint = self.hand_grip_m - behind
         body = racket_hand_joint_system(racket, arm.hand_mass_kg, arm.hand_mass_kg * arm.hand_radius_of_gyration_m ** 2,
-                                        self.hand_grip_m, chain_mass, joint)
-        return joint, body, float(chain_mass * chain.elbow_accel_per_hand_force())
+                                        self.hand_grip_m, chain.effective_mass_at_hand(), joint)
+        return joint, body, chain.elbow_per_hand_acceleration()
 
     # ----------------------------------------------------------------- checks
     def location_flags(self, location_m: float) -> List[str]:
@@ -269,8 +268,8 @@ class Predictor:
                               onset: str = 'duhamel') -> Dict[str, np.ndarray]:
         t_c, s0 = state.contact.contact_time_s, state.peak_force_n
         pulse = np.where((t_s >= 0.0) & (t_s <= t_c), s0 * np.sin(np.pi * np.clip(t_s, 0.0, t_c) / t_c), 0.0)
-        rigid_grip = self.system.rigid_accel_per_force(location_m, self.grip_sensor_m)
-        rigid_wrist = self.wrist_system.rigid_accel_per_force(location_m, self.wrist_point_m)
+        per_force = self.rigid_accel_per_force(location_m)
+        rigid_grip, rigid_wrist = per_force['grip'], per_force['wrist']
         wrist_rigid = pulse * rigid_wrist
         if self.tissue is None:  # the paper's wrist: the racket's own motion at P1
             modal = modal_acceleration(t_s, s0, t_c, self.modes.omega_rad_s, self._sensor_damping,
@@ -279,7 +278,7 @@ class Predictor:
         else:  # that motion through the hand tissue, closed form
             grip = pulse * rigid_grip + modal_acceleration(t_s, s0, t_c, self.modes.omega_rad_s, self.grip_damping,
                                                            self._sensor_phi[0], state.phi_impact, onset=onset)
-            wrist = tissue_filtered_acceleration(t_s, s0, t_c, float(rigid_wrist), self.modes.omega_rad_s,
+            wrist = tissue_filtered_acceleration(t_s, s0, t_c, rigid_wrist, self.modes.omega_rad_s,
                                                  self.wrist_damping, self._sensor_phi[1] * state.phi_impact,
                                                  self.tissue, onset)
         if self.layout.elbow_model == 'paper':  # chain driven by the racket's rigid-body motion at P1 only

@@ -1172,7 +1172,7 @@ class ImpactEstimator:
         dev = max(self.max_time_scale_deviation, 1e-9)
         cdev = max(min(4.0 * self.contact_time_prior_sigma, 0.4), 1e-9)
         lb = [lo, vlo, -smax, 1.0 - dev, 1.0 - cdev]
-        ub = [hi, vhi, smax, 1.0 + min(max(self.max_time_scale_above, 1e-9), dev), 1.0 + cdev]
+        ub = [hi, vhi, smax, 1.0 + max(self.max_time_scale_above, 1e-9), 1.0 + cdev]   # above <= dev
         for table in (self.gain_prior_sigma, self.modal_scale_prior_sigma):
             for p in preps:
                 lim = max(4.0 * table.get(p.name, 0.0), 1e-9)

@@ -92,11 +92,8 @@ def hinged_bodies_impulse_response(racket, arm, hand_grip_m, joint_m, impact_m):
         v = np.array([1.0, x, 0.0, 0.0])
         m += mass * np.outer(v, v)
         m[1, 1] += own
-    a_b, a_a = arm.upper_arm_length_m, arm.forearm_length_m
-    m[2, 2] += arm.upper_arm_mass_kg * (arm.upper_arm_radius_of_gyration_m ** 2 + arm.upper_arm_com_from_shoulder_m ** 2)
-    v = np.array([0.0, 0.0, a_b, arm.forearm_com_from_elbow_m])
-    m += arm.forearm_mass_kg * np.outer(v, v)
-    m[3, 3] += arm.forearm_mass_kg * arm.forearm_radius_of_gyration_m ** 2
+    import dataclasses
+    m[2:, 2:], (a_b, a_a) = chain_mass_matrix_from_preset(dataclasses.replace(arm, hand_mass_kg=0.0))
     c = np.array([1.0, joint_m, -a_b, -a_a])          # hinge: y0 + joint phi = a_b th_b + a_a th_a
     kkt = np.block([[m, c[:, None]], [c[None, :], np.zeros((1, 1))]])
     rhs = np.array([1.0, impact_m, 0.0, 0.0, 0.0])    # unit impulse on the racket line at impact_m
