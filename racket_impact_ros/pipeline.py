@@ -27,7 +27,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from racket_impact_ros import config
+from racket_impact_ros import config, jsonutil
 from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
@@ -78,6 +78,13 @@ class ImpactResult:
 
     event: dict
     waveforms: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
+    #: the event as JSON (``jsonutil.dumps``) when whoever made the result encoded it already
+    #: (the live node's pipeline child does, off the node's interpreter lock); None: not yet
+    encoded_event: Optional[str] = None
+
+    def event_json(self) -> str:
+        """The event record as JSON text."""
+        return self.encoded_event if self.encoded_event is not None else jsonutil.dumps(self.event)
 
 
 @dataclass
@@ -361,13 +368,19 @@ class ImpactPipeline:
 
     def _predicted_waveforms(self, estimate: Estimate, times: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
         """Predicted shock-axis accelerations (m/s^2) at the estimate, at each sensor's sample times
-        (s after the detected onset), from one forward-model call over all sensors' times
-        (the model is evaluated pointwise in time)."""
-        names = list(times)
-        flat = np.concatenate([times[s] for s in names]) - estimate.onset_shift_s
-        model = self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps, flat)
-        ends = np.cumsum([len(times[s]) for s in names])
-        return {s: model[s][end - len(times[s]):end] for s, end in zip(names, ends)}
+        (s after the detected onset): one forward-model call (it gives every sensor) per distinct
+        time axis, so that sensors sampled together (one acquisition clock, the usual case) share
+        one call on their uniform axis, which the model evaluates by recurrence
+        (``model.exponentials``) rather than one exponential per sample."""
+        axes: List[np.ndarray] = []
+        axis_of: Dict[str, int] = {}
+        for sensor, t in times.items():
+            axis_of[sensor] = next((i for i, a in enumerate(axes) if np.array_equal(a, t)), len(axes))
+            if axis_of[sensor] == len(axes):
+                axes.append(t)
+        models = [self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps,
+                                           axis - estimate.onset_shift_s) for axis in axes]
+        return {sensor: models[i][sensor] for sensor, i in axis_of.items()}
 
     @staticmethod
     def _detection_json(window: ImpactWindow, rates: Dict[str, float]) -> dict:
@@ -430,9 +443,7 @@ class ImpactPipeline:
                                                 location_m=location, support=self.support, waveforms=False)
         except ValueError:
             return None
-        record = prediction.to_dict()
-        record.pop('inputs', None)
-        return record
+        return prediction.to_dict(include_inputs=False)
 
 
 def offline_block_s(config: DetectorConfig) -> float:

@@ -7,7 +7,11 @@ time there (25-112 ms of its thread's CPU) against 19 ms CPU alone.
 :class:`PipelineProcess` runs the two pipeline stages (:meth:`ImpactPipeline.estimate_window` and
 :meth:`ImpactPipeline.process`) in one child process instead (started with
 'spawn': the node's DDS threads are not forked), which has its own
-interpreter and can run on another core. Windows and results cross a
+interpreter and can run on another core. The child keeps each estimate stage's
+result and hands the parent only its :class:`EarlyHandle`, and it encodes each
+event as JSON itself (:class:`ChildStages`), so the node's interpreter, busy
+with the streams, neither pickles the estimate back and forth nor encodes the
+record. Windows and results cross a
 ``multiprocessing`` pipe as pickles (about 0.1 MB per impact), sent and
 received by the calling thread itself: a ``ProcessPoolExecutor`` hands each
 call and each result through helper threads of the calling process, and
@@ -30,15 +34,18 @@ import multiprocessing
 import signal
 import sys
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from multiprocessing.reduction import ForkingPickler
 from typing import Callable, Optional, Union
 
+from racket_impact_ros import jsonutil
 from racket_impact_ros.gc_freeze import freeze_startup_objects
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.prediction_helper import PredictionHelper, start_helper_process
 from racket_impact_ros.process_stop import stop_over_pipe
 from racket_impact_ros.signal.detect import DetectorConfig
+from racket_impact_ros.window_worker import PREPARED_LIMIT
 
 #: Longest wait (s) for the child to end at ``close`` before it is terminated.
 CLOSE_TIMEOUT_S = 30.0
@@ -75,6 +82,46 @@ class PipelineRecipe:
                               early_windows=self.early_windows)
 
 
+@dataclass(frozen=True)
+class EarlyHandle:
+    """What the parent gets for an estimate stage run in the child: the child keeps the
+    WindowEstimate itself (its samples and results), so it crosses the pipe neither to the
+    parent nor back with the impact's whole window; ``key`` names it there."""
+
+    key: int
+
+
+class ChildStages:
+    """The two stages as the child serves them: ``estimate_window`` keeps its result (at most
+    ``limit``, the oldest dropped) and returns an EarlyHandle; ``process`` takes the handle in
+    its place (one no longer kept counts as none: the whole window is then estimated) and
+    returns the result with its event already encoded as JSON."""
+
+    def __init__(self, pipeline: ImpactPipeline, limit: int = PREPARED_LIMIT):
+        self.pipeline = pipeline
+        self._limit = int(limit)
+        self._kept: 'OrderedDict[int, WindowEstimate]' = OrderedDict()
+        self._next_key = 0
+
+    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[EarlyHandle]:
+        """:meth:`ImpactPipeline.estimate_window`, kept here; None when it gives none."""
+        early = self.pipeline.estimate_window(window, truth)
+        if early is None:
+            return None
+        self._next_key += 1
+        self._kept[self._next_key] = early
+        while len(self._kept) > self._limit:
+            self._kept.popitem(last=False)
+        return EarlyHandle(self._next_key)
+
+    def process(self, window, truth: Optional[dict] = None, early: Optional[EarlyHandle] = None) -> ImpactResult:
+        """:meth:`ImpactPipeline.process` with the kept estimate stage of ``early``."""
+        kept = self._kept.pop(early.key, None) if isinstance(early, EarlyHandle) else None
+        result = self.pipeline.process(window, truth, kept)
+        result.encoded_event = jsonutil.dumps(result.event)
+        return result
+
+
 def _child_main(conn, recipe: PipelineRecipe, helper_conn=None) -> None:
     """The child: the pipeline (the surrogate comes from the disk cache) with the prediction
     helper process at the other end of ``helper_conn`` (``prediction_helper``: the estimate
@@ -95,7 +142,8 @@ def _child_main(conn, recipe: PipelineRecipe, helper_conn=None) -> None:
     pipeline.prediction_helper = helper if helper.wait_ready() else None
     try:
         pipeline.warm_up()
-        stages = {'estimate_window': pipeline.estimate_window, 'process': pipeline.process}
+        child = ChildStages(pipeline)
+        stages = {'estimate_window': child.estimate_window, 'process': child.process}
         freeze_startup_objects()
         reply = ('ready', None)
         while True:
@@ -196,13 +244,18 @@ class PipelineProcess:
         """The child's prediction helper's process id (None when there is none)."""
         return self._helper.pid if self._helper is not None else None
 
-    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
-        """:meth:`ImpactPipeline.estimate_window`, in the child."""
+    def estimate_window(self, window, truth: Optional[dict] = None) -> Union[EarlyHandle, WindowEstimate, None]:
+        """:meth:`ImpactPipeline.estimate_window`, in the child (which keeps the result and gives
+        its EarlyHandle; the fallback's is the WindowEstimate itself)."""
         return self._call('estimate_window', self.fallback.estimate_window, window, truth)
 
-    def process(self, window, truth: Optional[dict] = None, early: Optional[WindowEstimate] = None) -> ImpactResult:
-        """:meth:`ImpactPipeline.process`, in the child."""
-        return self._call('process', self.fallback.process, window, truth, early)
+    def process(self, window, truth: Optional[dict] = None,
+                early: Union[EarlyHandle, WindowEstimate, None] = None) -> ImpactResult:
+        """:meth:`ImpactPipeline.process`, in the child. early: what ``estimate_window`` gave
+        (an EarlyHandle from the child; a WindowEstimate when the fallback made it); one the
+        place that runs the call does not hold counts as none."""
+        local = lambda w, t, e: self.fallback.process(w, t, e if isinstance(e, WindowEstimate) else None)  # noqa: E731
+        return self._call('process', local, window, truth, early)
 
     def close(self) -> None:
         """Stop the child (after the call in progress)."""

@@ -52,8 +52,7 @@ class SigmaPoints:
 
 def prediction_record(prediction) -> dict:
     """The event's ``prediction`` object from a Prediction (inputs dropped, speeds named)."""
-    record = prediction.to_dict()
-    record.pop('inputs', None)
+    record = prediction.to_dict(include_inputs=False)
     record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
     record['racket_speed_mps'] = prediction.racket_speed_mps
     record['racket_speed_source'] = 'swing_model'

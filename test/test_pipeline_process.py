@@ -8,7 +8,8 @@ import pytest
 
 from event_helpers import untimed
 from racket_impact_ros.pipeline import ImpactPipeline, TruthIndex
-from racket_impact_ros.pipeline_process import PipelineProcess
+from racket_impact_ros import jsonutil
+from racket_impact_ros.pipeline_process import ChildStages, EarlyHandle, PipelineProcess
 from racket_impact_ros.signal.detect import stream_blocks
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
@@ -63,6 +64,29 @@ def test_the_child_gives_the_records_of_the_calling_process(capfd, child, pipeli
     assert _cpu_ticks(child.helper_pid) > before
 
 
+def test_the_child_keeps_its_estimate_stages_and_encodes_the_records(pipeline, windows, monkeypatch):
+    """The child's stages (in this process): estimate_window keeps the estimate and hands out a
+    handle; process with it does not estimate again; with a handle it no longer keeps (beyond
+    its limit) it estimates the window itself; the record comes encoded, as the node would."""
+    early, whole, truth = windows
+    stages = ChildStages(pipeline, limit=1)
+    estimated = []
+    real_stage = pipeline._estimate_stage
+    monkeypatch.setattr(pipeline, '_estimate_stage', lambda *a, **k: estimated.append(1) or real_stage(*a, **k))
+    first = stages.estimate_window(early[0], truth.match(early[0].onset_ns))
+    assert isinstance(first, EarlyHandle) and len(estimated) == 1
+    result = stages.process(whole[0], truth.match(whole[0].onset_ns), first)
+    assert len(estimated) == 1
+    assert untimed(result.event) == untimed(pipeline.process(whole[0], truth.match(whole[0].onset_ns),
+                                                             pipeline.estimate_window(early[0])).event)
+    assert result.event_json() == jsonutil.dumps(result.event)
+    estimated.clear()
+    dropped = stages.estimate_window(early[0])
+    stages.estimate_window(early[1])      # the limit (1) drops the first
+    stages.process(whole[0], None, dropped)
+    assert len(estimated) == 3
+
+
 def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
     """SIGINT (a terminal's Ctrl-C reaches the whole group) is for the node, which then
     still needs its child to finish the pending impacts."""
@@ -73,16 +97,17 @@ def test_the_child_outlives_a_ctrl_c_sent_to_the_process_group(child, windows):
         os.kill(pid, signal.SIGINT)
     time.sleep(1.0)   # let the child handle it before the next call
     assert pids and all(_alive(pid) for pid in pids)
-    assert child.estimate_window(early[0]).estimate.ok
+    assert isinstance(child.estimate_window(early[0]), EarlyHandle)
     assert child.in_child and child.failed is None
 
 
 def test_a_killed_child_falls_back_to_the_calling_process(child, pipeline, windows):
+    """... and the estimate the dead child kept is not missed: the window is estimated here."""
     early, whole, _ = windows
-    child.estimate_window(early[0])
+    handle = child.estimate_window(early[0])
     helper = child.helper_pid
     os.kill(child.pid, signal.SIGKILL)
-    result = child.process(whole[0])
+    result = child.process(whole[0], None, handle)
     assert not child.in_child and 'ChildProcessError' in child.failed and child.pid is None
     assert not _alive(helper) and child.helper_pid is None    # it ended with the child
     assert untimed(result.event) == untimed(pipeline.process(whole[0]).event)

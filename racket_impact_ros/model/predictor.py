@@ -111,13 +111,17 @@ class Prediction:
     t_s: Optional[np.ndarray] = field(default=None, repr=False)
     waveforms: Optional[Dict[str, np.ndarray]] = field(default=None, repr=False)
 
-    def to_dict(self, include_waveforms: bool = False) -> Dict[str, object]:
-        """JSON-ready dict with SI keys (waveforms as lists only on request)."""
-        inputs = {name: dataclasses.asdict(obj) for name, obj in self.parameters.items()}
-        inputs.update(ball_speed_in_mps=self.ball_speed_in_mps, racket_speed_mps=self.racket_speed_mps,
-                      location_m=self.location_m, support=self.support, sample_rate_hz=self.sample_rate_hz,
-                      duration_s=self.duration_s)
-        out: Dict[str, object] = {'schema': 'racket_impact/prediction', 'version': 1, 'inputs': inputs}
+    def to_dict(self, include_waveforms: bool = False, include_inputs: bool = True) -> Dict[str, object]:
+        """JSON-ready dict with SI keys (waveforms as lists only on request; without the
+        ``inputs`` object when ``include_inputs`` is False: the copies of the five parameter
+        objects are a third of a prediction's cost, and the event record does not carry them)."""
+        out: Dict[str, object] = {'schema': 'racket_impact/prediction', 'version': 1}
+        if include_inputs:
+            inputs = {name: dataclasses.asdict(obj) for name, obj in self.parameters.items()}
+            inputs.update(ball_speed_in_mps=self.ball_speed_in_mps, racket_speed_mps=self.racket_speed_mps,
+                          location_m=self.location_m, support=self.support, sample_rate_hz=self.sample_rate_hz,
+                          duration_s=self.duration_s)
+            out['inputs'] = inputs
         skip = {'parameters', 't_s', 'waveforms', 'ball_speed_in_mps', 'racket_speed_mps', 'location_m',
                 'support', 'sample_rate_hz', 'duration_s'}
         for f in dataclasses.fields(self):

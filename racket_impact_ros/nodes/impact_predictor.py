@@ -18,7 +18,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, PointCloud2
 from std_msgs.msg import String
 
-from racket_impact_ros import jsonutil
 from racket_impact_ros.bag import encodings
 from racket_impact_ros.derived import waveform_raw
 from racket_impact_ros.nodes.common import (WAVEFORM_DEPTH, ParameterChoices, declare, qos_from, record_qos, run_node,
@@ -174,7 +173,7 @@ class ImpactPredictor(Node):
     def _publish(self, result: ImpactResult) -> None:
         """Publish one result (called in the worker's thread; rclpy publishers are thread-safe)."""
         event = result.event
-        self.events_pub.publish(encodings.encode_string(jsonutil.dumps(event)))
+        self.events_pub.publish(encodings.encode_string(result.event_json()))
         self.events += 1
         if self.publish_waveforms:
             for sensor, wave in result.waveforms.items():
