@@ -238,7 +238,7 @@ from racket_impact_ros.signal.bounded_lm import bounded_lm, invert_info
 from racket_impact_ros.signal.estimate import Estimate, nan_estimate
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
-from racket_impact_ros.signal.surrogate_kernel import projected_sensor_model, surrogate_bands
+from racket_impact_ros.signal.surrogate_kernel import sensor_model, surrogate_bands
 from racket_impact_ros.signal.window_math import autocorr_time, cumtrapz, sample_rate_hz, true_runs, valid_rate
 
 ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
@@ -662,6 +662,7 @@ class ImpactEstimator:
         un = self._u_list
         self._lag_den = [[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a) for a in range(4)]
                          for i0 in range(len(un) - 3)]
+        self._lag_den_array = np.array(self._lag_den)
 
     # ------------------------------------------------------------------ cache
     def _probe_points(self):
@@ -1187,15 +1188,17 @@ class ImpactEstimator:
         """Projected model of one sensor, (N,) and its (N, n_theta) Jacobian:
         gain * (band below the split + modal scale * band above it, that one at the
         location plus the modal location shift), with the baseline basis projected out
-        (``surrogate_kernel.projected_sensor_model``)."""
+        (``surrogate_kernel.sensor_model``: the steps of ``_bands`` and the projection in one
+        compiled call)."""
         ns = (theta.size - 6) // 2
-        bands, rel, scales = self._bands(p.name, p.t, theta[0], theta[1], theta[2], theta[3], theta[4],
-                                         float(theta[5 + 2 * ns]))
-        split = scales.size == 2
+        tab = self._tables[p.name]
+        split = p.name in self._split
         modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
-        return projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]), modal_scale,
-                                      p.q, theta.size, 5 + i, 5 + ns + i if split else -1,
-                                      5 + 2 * ns if split and self.fit_modal_shift else -1)
+        return sensor_model(tab.gather_all, tab.cd, split, self._u_nodes, self._lag_den_array, self._xf0, self._dxf,
+                            self._nf, self._t0, self._inv_dt, self._nt, p.t, p.q, float(theta[0]), float(theta[1]),
+                            float(theta[2]), float(theta[3]), float(theta[4]), float(theta[5 + 2 * ns]),
+                            math.exp(theta[5 + i]), modal_scale, theta.size, 5 + i, 5 + ns + i if split else -1,
+                            5 + 2 * ns if split and self.fit_modal_shift else -1)
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)
@@ -1212,7 +1215,7 @@ class ImpactEstimator:
         (keyed by the parameter bytes) so that the Jacobian at an accepted
         point and the statistics at the solution reuse them."""
         base = np.array(theta_full, dtype=float)
-        free = list(free)
+        free = np.asarray(free, dtype=np.intp)   # an index array: a list is converted on every use
         pidx = np.array(sorted(prior), dtype=np.intp)
         pmean = np.where((pidx == 3) | (pidx == 4), 1.0, 0.0)
         psig = np.array([prior[int(k)] for k in pidx], dtype=float)

@@ -7,7 +7,10 @@ of a few hundred elements, so the interpreter's per-call overhead, not the
 arithmetic, set its cost (about 0.15 ms per sensor and evaluation, half of the
 estimate's time, on the live node's critical path). These kernels do the same
 arithmetic in one pass each, compiled by numba (cached on disk next to this module,
-so only the first process after an install compiles them, about 2 s). ROS-free.
+so only the first process after an install compiles them, about 2 s).
+``sensor_model`` makes one sensor's whole evaluation (speed bracket, location cells,
+bands, projection) one compiled call: the Python steps between the kernels had come
+to half of an evaluation's 81 us (52 us with it, 2 sensors). ROS-free.
 
 Layout of the surrogate (see ``ImpactEstimator._finish_tables``): ``gather`` rows are
 (band, time step k, speed node) with 4R columns [basis_k, dbasis_k, basis_k+1 -
@@ -16,6 +19,8 @@ model-time derivative); ``cd`` holds per fine location cell and speed node the b
 coefficients and their location derivatives.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -125,3 +130,53 @@ def projected_sensor_model(bands: np.ndarray, rel: np.ndarray, scales: np.ndarra
         if col_modal_shift >= 0:
             jac[i, col_modal_shift] = gain * modal_scale * y[i, 7]
     return m, jac
+
+
+@njit(cache=True, nogil=True)
+def _bracket(u_nodes: np.ndarray, lag_den: np.ndarray, u: float):
+    """First of the four speed nodes around u = ln v, their cubic Lagrange weights and d/du."""
+    i = np.searchsorted(u_nodes, u) - 1          # side='left', as bisect.bisect_left
+    i0 = min(max(i - 1, 0), u_nodes.size - 4)
+    d0, d1, d2, d3 = u - u_nodes[i0], u - u_nodes[i0 + 1], u - u_nodes[i0 + 2], u - u_nodes[i0 + 3]
+    k0, k1, k2, k3 = lag_den[i0, 0], lag_den[i0, 1], lag_den[i0, 2], lag_den[i0, 3]
+    w = np.array([d1 * d2 * d3 * k0, d0 * d2 * d3 * k1, d0 * d1 * d3 * k2, d0 * d1 * d2 * k3])
+    dw = np.array([(d2 * d3 + d1 * d3 + d1 * d2) * k0, (d2 * d3 + d0 * d3 + d0 * d2) * k1,
+                   (d1 * d3 + d0 * d3 + d0 * d1) * k2, (d1 * d2 + d0 * d2 + d0 * d1) * k3])
+    return i0, w, dw
+
+
+@njit(cache=True, nogil=True)
+def _location_cell(x: float, x0: float, dx: float, n_cells: int):
+    """The fine location cell of x (m) and the position in it (0..1, beyond on the ends)."""
+    fx = (x - x0) / dx
+    j = min(max(int(math.floor(fx)), 0), n_cells - 2)
+    return j, fx - j
+
+
+@njit(cache=True, nogil=True)
+def sensor_model(gather: np.ndarray, cd: np.ndarray, split: bool, u_nodes: np.ndarray, lag_den: np.ndarray,
+                 x0: float, dx: float, n_cells: int, t0: float, inv_dt: float, nt: int,
+                 t: np.ndarray, q: np.ndarray, x: float, v: float, shift: float, alpha: float, beta: float,
+                 modal_shift: float, gain: float, modal_scale: float, n_theta: int, col_gain: int,
+                 col_modal: int, col_modal_shift: int) -> tuple:
+    """One sensor's projected model and Jacobian at one parameter point, in one compiled call:
+    the speed bracket and location cells (``ImpactEstimator._brackets`` / ``_cell``), the
+    bands (``surrogate_bands``; a split sensor's rigid band at model time beta (t - shift),
+    its modal band at alpha (t - shift) for a hit at x + modal_shift; otherwise one band at
+    alpha (t - shift)) and ``projected_sensor_model`` of them. The same arithmetic as those
+    steps made one by one; only the interpreter's calls between them are gone."""
+    i0, w, dw = _bracket(u_nodes, lag_den, math.log(v))
+    j, fr = _location_cell(x, x0, dx, n_cells)
+    rel = t - shift
+    if split:
+        jm, frm = _location_cell(x + modal_shift, x0, dx, n_cells)
+        scales = np.array([beta, alpha])
+        cells = np.array([j, jm])
+        fracs = np.array([fr, frm])
+    else:
+        scales = np.array([alpha])
+        cells = np.array([j])
+        fracs = np.array([fr])
+    bands = surrogate_bands(gather, cd, cells, fracs, i0, w, dw, v, rel, scales, t0, inv_dt, nt, u_nodes.size)
+    return projected_sensor_model(bands, rel, scales, v, gain, modal_scale, q, n_theta, col_gain, col_modal,
+                                  col_modal_shift)
