@@ -166,14 +166,16 @@ Method (and why)
    SVD's reduced space: the grid costs a few array operations per speed
    node, not one model evaluation per point. The tables are per unit speed,
    so the profiled amplitude is the start speed (clipped to the bounds).
-6. **Fit**: a bounded Levenberg-Marquardt (``bounded_lm``) over (location,
-   speed, shift and the nuisances) with the analytic Jacobian of the
-   surrogate (the last evaluations are kept, so the Jacobian at an accepted
-   point and the statistics at the solution cost nothing extra). One
-   evaluation per sensor (surrogate, Jacobian, baseline projection) is a
-   compiled kernel (``surrogate_kernel``, numba): in numpy it was some 40
-   calls on arrays of a few hundred elements, whose overhead was half the
-   estimate's time. The
+6. **Fit**: a bounded Levenberg-Marquardt (``lm_kernel.bounded_lm``) over
+   (location, speed, shift and the nuisances) with the analytic Jacobian of
+   the surrogate, each evaluation giving the residuals and the Jacobian
+   together. The whole fit is one compiled call (numba): the loop, the
+   weighted residuals and each sensor's surrogate, Jacobian and baseline
+   projection (``surrogate_kernel.sensor_model``); in numpy an evaluation
+   was some 40 calls on arrays of a few hundred elements and the loop a few
+   dozen more per iteration, whose overhead was most of the estimate's time
+   (12.0 ms median offline with the compiled sensor models alone, 8.7 ms
+   with the compiled fit, the same estimates to 1e-15). The
    residuals are in sigma units, so the cost is a chi^2: the fit stops when a
    step lowers it by less than ``chi2_tol`` (default 0.01; a remaining
    decrease that small moves no parameter by a noticeable part of its
@@ -234,7 +236,8 @@ import numpy as np
 from scipy import interpolate, linalg
 from scipy import signal as sps
 
-from racket_impact_ros.signal.bounded_lm import bounded_lm, invert_info
+from racket_impact_ros.signal.bounded_lm import LMResult, invert_info
+from racket_impact_ros.signal.lm_kernel import bounded_lm
 from racket_impact_ros.signal.estimate import Estimate, nan_estimate
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
@@ -1208,58 +1211,42 @@ class ImpactEstimator:
             jac[row, k] = 1.0 / prior[k]
         return r, jac
 
-    def _residual_fn(self, preps: List[_Prep], weight: Dict[str, float], theta_full: np.ndarray,
-                     free: List[int], prior: Dict[int, float], counter: List[int]):
-        """Weighted residuals and Jacobian over the free parameters, with the
-        nuisance priors as extra rows. The last few evaluations are kept
-        (keyed by the parameter bytes) so that the Jacobian at an accepted
-        point and the statistics at the solution reuse them."""
-        base = np.array(theta_full, dtype=float)
-        free = np.asarray(free, dtype=np.intp)   # an index array: a list is converted on every use
+    def _problem(self, preps, weight, theta: np.ndarray) -> tuple:
+        """The weighted least-squares problem as ``lm_kernel.weighted_residuals`` takes it after
+        the free parameters: (full parameter vector ``theta`` holding the fixed ones, free
+        indices, then per sensor its surrogate tables, split flag, times, baseline basis, data
+        and row weight ``weight[name]``, the surrogate's axes, and the nuisance priors' rows)."""
+        free, prior = self._layout(preps)
+        free = np.asarray(free, dtype=np.intp)
         pidx = np.array(sorted(prior), dtype=np.intp)
         pmean = np.where((pidx == 3) | (pidx == 4), 1.0, 0.0)
         psig = np.array([prior[int(k)] for k in pidx], dtype=float)
-        pjac = np.zeros((pidx.size, base.size))
+        pjac = np.zeros((pidx.size, theta.size))
         pjac[np.arange(pidx.size), pidx] = 1.0 / psig
-        pjac = pjac[:, free]
-        wts = [float(weight[p.name]) for p in preps]
-        store: Dict[bytes, Dict[str, Any]] = {}
-
-        def evaluate(phi):
-            phi = np.asarray(phi, dtype=float)
-            key = phi.tobytes()
-            entry = store.get(key)
-            if entry is None:
-                counter[0] += 1
-                theta = base.copy()
-                theta[free] = phi
-                res, jac, pieces = [], [], []
-                for i, p in enumerate(preps):
-                    m, j = self._sensor_model(p, theta, i)
-                    pieces.append((m, j))
-                    res.append((p.y - m) * wts[i])
-                    jac.append(j[:, free] * (-wts[i]))
-                res.append((theta[pidx] - pmean) / psig)
-                jac.append(pjac)
-                entry = dict(theta=theta, res=np.concatenate(res), jac=np.concatenate(jac, axis=0), pieces=pieces)
-                if len(store) >= 8:
-                    store.pop(next(iter(store)))
-                store[key] = entry
-            return entry
-
-        return (lambda phi: evaluate(phi)['res']), (lambda phi: evaluate(phi)['jac']), evaluate
+        tables = [self._tables[p.name] for p in preps]
+        return (theta, free, tuple(t.gather_all for t in tables), tuple(t.cd for t in tables),
+                np.array([p.name in self._split for p in preps]), tuple(np.ascontiguousarray(p.t) for p in preps),
+                tuple(np.ascontiguousarray(p.q) for p in preps), tuple(np.ascontiguousarray(p.y) for p in preps),
+                np.array([float(weight[p.name]) for p in preps]), self._u_nodes, self._lag_den_array, self._xf0,
+                self._dxf, self._nf, self._t0, self._inv_dt, self._nt, bool(self.fit_modal_shift), pidx, pmean, psig,
+                np.ascontiguousarray(pjac[:, free]))
 
     def _solve(self, preps, weight, theta0, counter, max_iter: int = 40):
-        free, prior = self._layout(preps)
+        """Bounded LM fit (``lm_kernel.bounded_lm``) of ``_problem`` from theta0; returns an
+        LMResult with the full parameter vector ``theta`` and the per-sensor (model, Jacobian)
+        ``pieces`` there."""
         lb, ub = self._bounds(preps)
         theta0 = np.clip(np.asarray(theta0, dtype=float), lb + 1e-9 * (ub - lb), ub - 1e-9 * (ub - lb))
-        fun, jac, evaluate = self._residual_fn(preps, weight, theta0, free, prior, counter)
+        problem = self._problem(preps, weight, theta0)
+        free = problem[1]
         scale = np.array([0.01, max(1.0, 0.05 * theta0[1]), 1e-4, 0.02, 0.02] + [0.05] * (2 * len(preps)) + [0.005])
-        res = bounded_lm(fun, jac, theta0[free], lb[free], ub[free], scale[free], xtol=self.xtol, ftol=self.ftol,
-                          max_iter=max_iter, atol=self.chi2_tol)
-        entry = evaluate(res.x)
-        res.theta = entry['theta'].copy()
-        res.pieces = entry['pieces']
+        x, status, nfev, cost = bounded_lm(theta0[free], lb[free], ub[free], scale[free], self.xtol, self.ftol,
+                                           max_iter, self.chi2_tol, *problem)
+        counter[0] += int(nfev)
+        res = LMResult(x, status > 0, int(status), int(nfev), 0.5 * float(cost))
+        res.theta = theta0.copy()
+        res.theta[free] = x
+        res.pieces = [self._sensor_model(p, res.theta, i) for i, p in enumerate(preps)]
         return res
 
     def _stats(self, preps, theta, pieces=None):
