@@ -242,7 +242,8 @@ from racket_impact_ros.signal.estimate import Estimate, nan_estimate
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
 from racket_impact_ros.signal.surrogate_kernel import sensor_model, surrogate_bands
-from racket_impact_ros.signal.window_math import autocorr_time, cumtrapz, sample_rate_hz, true_runs, valid_rate
+from racket_impact_ros.signal.window_math import (autocorr_time, cumtrapz, sample_rate_hz, true_runs, valid_rate,
+                                                  zero_phase_filter)
 
 ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
 #: ``ImpactEstimator.estimate``'s on_solution(location m, speed m/s, statistical 3x3 covariance).
@@ -462,6 +463,7 @@ class ImpactEstimator:
                        'profiled) -> bounded Levenberg-Marquardt, reweighted; cov from J with residual-'
                        'autocorrelation inflation' % (self.lowpass_hz, self.baseline_hz))
         self._sos_cache: Dict[float, np.ndarray] = {}
+        self._zi_cache: Dict[bytes, np.ndarray] = {}
         # on-disk cache of the surrogate tables: only with a caller-supplied key
         # describing the forward model (the callable itself cannot be hashed)
         self.cache_key = cache_key
@@ -498,6 +500,13 @@ class ImpactEstimator:
         if key not in self._sos_cache:
             self._sos_cache[key] = sps.butter(order, fc, btype='low', fs=fs, output='sos')
         return self._sos_cache[key]
+
+    def _sos_zi(self, sos: np.ndarray) -> np.ndarray:
+        """``scipy.signal.sosfilt_zi`` of a filter from ``_sos`` (kept per filter)."""
+        key = sos.tobytes()
+        if key not in self._zi_cache:
+            self._zi_cache[key] = sps.sosfilt_zi(sos)
+        return self._zi_cache[key]
 
     def _call_forward(self, x: float, v: float, t: np.ndarray) -> Dict[str, np.ndarray]:
         out = self.forward(float(x), float(v), t)
@@ -910,7 +919,7 @@ class ImpactEstimator:
                 flags.append('low_sample_rate')
         sos = self._sos(fs, fc)
         try:
-            yf = sps.sosfiltfilt(sos, ag - ag[0]) + ag[0]
+            yf = zero_phase_filter(sos, self._sos_zi(sos), ag - ag[0]) + ag[0]
         except ValueError:
             flags.append(f'unusable_sensor:{name}')
             flags.append('short_window')

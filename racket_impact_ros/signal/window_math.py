@@ -6,6 +6,7 @@ import math
 from typing import Any, List, Tuple
 
 import numpy as np
+import scipy.signal as sps
 
 
 def cumtrapz(a: np.ndarray, dt) -> np.ndarray:
@@ -61,3 +62,21 @@ def autocorr_time(r: np.ndarray) -> float:
     initial = lags[:int(np.argmax(ended))] if ended.any() else lags   # up to the first non-positive lag
     total = 1.0 + 2.0 * float(np.sum(initial))
     return float(min(max(total, 1.0), n / 4.0))
+
+
+def zero_phase_filter(sos: np.ndarray, zi: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``scipy.signal.sosfiltfilt(sos, x)`` of a 1-D ``x`` (its default odd extension of
+    3 x the filter's taps at each end) with the steady-state initial conditions ``zi`` =
+    ``scipy.signal.sosfilt_zi(sos)`` given, so that a filter used on every window computes
+    them once: the same steps and calls as sosfiltfilt, hence the same numbers (about half
+    of its time was zi and argument checks). ValueError when x is not longer than the
+    extension, as sosfiltfilt."""
+    n_sections = sos.shape[0]
+    edge = 3 * (2 * n_sections + 1 - min(int(np.sum(sos[:, 2] == 0)), int(np.sum(sos[:, 5] == 0))))
+    if x.shape[0] <= edge:
+        raise ValueError(f'The length of the input vector x must be greater than padlen, which is {edge}.')
+    ext = np.concatenate((2 * x[:1] - x[edge:0:-1], x, 2 * x[-1:] - x[-2:-(edge + 2):-1]))
+    zi = zi.reshape(n_sections, 2)
+    y, _ = sps.sosfilt(sos, ext, zi=zi * ext[:1])
+    y, _ = sps.sosfilt(sos, y[::-1], zi=zi * y[-1:])
+    return y[::-1][edge:-edge]
