@@ -9,9 +9,12 @@ helper, which makes them on the other core while the child finishes the estimate
 the prediction at the truth), and collects them afterwards. The result is the same as
 making them in turn (:func:`prediction_points.sigma_points` either way).
 
-One request at a time, over a ``multiprocessing`` pipe written and read by the calling
-thread ('spawn' context, as ``pipeline_process``, which starts the helper beside the
-pipeline child and hands the child the pipe). A helper that cannot start or dies is
+Requests go over a ``multiprocessing`` pipe written and read by the calling thread
+('spawn' context, as ``pipeline_process``, which starts the helper beside the pipeline
+child and hands the child the pipe) and are served in order; the estimator may announce
+its best fit before it refines a runner-up and announce the runner-up if that wins, so a
+request may be superseded: the helper skips one whose successor is already waiting, and
+``collect`` returns the last one's predictions. A helper that cannot start or dies is
 given up: ``submit`` then returns False and the caller makes the predictions itself, so
 nothing is lost (as for a request whose predictions raised). The helper ends at end of file on its pipe (its parent is
 gone). ROS-free.
@@ -33,8 +36,9 @@ CLOSE_TIMEOUT_S = 5.0
 
 def _helper_main(conn, objects: dict, support: str) -> None:
     """The helper: a Predictor of ``objects`` (Predictor's keyword arguments), 'ready', then
-    one SigmaPoints (or an exception) per (location m, speed m/s, steps) request until end of
-    file or a None request."""
+    one reply per (location m, speed m/s, steps) request until end of file or a None request:
+    its SigmaPoints (or the exception), or 'superseded' without computing when a newer
+    request is already waiting."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # stopped by its parent, like the pipeline child
     predictor = Predictor(**objects)
     reply = ('ready', None)
@@ -46,6 +50,9 @@ def _helper_main(conn, objects: dict, support: str) -> None:
             return
         if request is None:
             return
+        if conn.poll(0):
+            reply = ('superseded', None)   # a newer request is waiting: only its points are wanted
+            continue
         try:
             reply = ('ok', sigma_points(predictor, support, *request))
         except Exception as exc:  # noqa: BLE001 - raised again in the caller's fallback
@@ -68,7 +75,7 @@ def start_helper_process(objects: dict, support: str):
 
 
 class PredictionHelper:
-    """``prediction_points.sigma_points`` in a helper process, one request at a time, over
+    """``prediction_points.sigma_points`` in a helper process, requests served in order, over
     ``conn`` (from :func:`start_helper_process`).
 
     process: the helper's Process when it is this process's child (then ``close`` waits for
@@ -84,7 +91,7 @@ class PredictionHelper:
         self._process = process
         self._ready = False
         self._start_timeout_s = float(start_timeout_s)
-        self._pending = False   # a request sent whose reply is not read yet
+        self._pending = 0   # requests sent whose replies are not read yet
 
     @classmethod
     def spawn(cls, objects: dict, support: str, **kwargs) -> 'PredictionHelper':
@@ -126,31 +133,32 @@ class PredictionHelper:
         return self._process.pid if self._process is not None else None
 
     def submit(self, location_m: float, relative_speed_mps: float, steps: Optional[Tuple[float, float]]) -> bool:
-        """Start the predictions at (location m, relative speed m/s) with difference ``steps``;
-        False when the helper is unavailable (nothing was started)."""
+        """Start the predictions at (location m, relative speed m/s) with difference ``steps``
+        without waiting for any earlier request (the helper skips one that a newer request
+        supersedes before it starts on it); False when the helper is unavailable (nothing
+        was started)."""
         if not self.wait_ready():
             return False
-        if self._pending:
-            self.collect()   # an uncollected request: drain it, the pipe carries one at a time
         try:
             self._conn.send((float(location_m), float(relative_speed_mps), steps))
         except (OSError, ValueError) as exc:
             self._give_up(exc)
             return False
-        self._pending = True
+        self._pending += 1
         return True
 
     def collect(self) -> Optional[SigmaPoints]:
-        """The submitted request's SigmaPoints (waiting for them); None when nothing is pending,
-        the predictions raised, or the helper is gone (it is then given up)."""
-        if not self._pending or self._conn is None:
-            return None
-        self._pending = False
-        try:
-            status, payload = self._conn.recv()
-        except (EOFError, OSError, ValueError) as exc:
-            self._give_up(exc)
-            return None
+        """The last submitted request's SigmaPoints (waiting for them; earlier replies are read
+        and dropped); None when nothing is pending, the predictions raised, or the helper is
+        gone (it is then given up)."""
+        status, payload = 'none', None
+        while self._pending and self._conn is not None:
+            self._pending -= 1
+            try:
+                status, payload = self._conn.recv()
+            except (EOFError, OSError, ValueError) as exc:
+                self._give_up(exc)
+                return None
         return payload if status == 'ok' else None   # the caller predicts again (and meets the error itself)
 
     def close(self) -> None:
@@ -165,7 +173,7 @@ class PredictionHelper:
         self.failed = reason
         conn, process = self._conn, self._process
         self._conn = self._process = None
-        self._pending = False
+        self._pending = 0
         if conn is not None:
             conn.close()
         if process is not None:

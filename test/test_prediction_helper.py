@@ -36,6 +36,56 @@ def test_the_helper_makes_the_predictions_made_in_turn(helper, pipeline):
     assert not helper.failures
 
 
+def test_a_superseded_request_gives_way_to_the_last(helper, pipeline):
+    """Two requests in a row (the estimator's best fit, then the runner-up that beat it): the
+    collected points are the last request's."""
+    assert helper.submit(0.50, 30.0, (0.004, 0.6))
+    assert helper.submit(0.57, 26.0, (0.006, 0.8))
+    assert helper.collect() == sigma_points(pipeline.predictor, pipeline.support, 0.57, 26.0, (0.006, 0.8))
+    assert helper.collect() is None
+    assert not helper.failures
+
+
+def test_the_solution_is_announced_before_a_runner_up_is_refitted(pipeline, monkeypatch):
+    """On simulated impacts: when a runner-up minimum is refitted, the best fit is handed over
+    before that refit; a second announcement comes only when the runner-up wins; the last one
+    is always the returned estimate (location, speed, statistical covariance)."""
+    from racket_impact_ros.pipeline import analyze_streams
+    from racket_impact_ros.sim.session import SessionPlan, simulate_session
+    est = pipeline.estimator
+    log, seen = [], []
+    refine = est._refine
+    monkeypatch.setattr(est, '_refine', lambda preps, *a, **k: (
+        log.append('runner-up' if k.get('reweight') == 0 and len(preps) > 1 else 'refine') or refine(preps, *a, **k)))
+    estimate = est.estimate
+
+    def announced(*args, **kwargs):
+        log.clear()
+        calls = []
+        result = estimate(*args, **kwargs, on_solution=lambda x, v, cov: (calls.append((x, v, cov)),
+                                                                            log.append('solution')))
+        seen.append((list(log), calls, result))
+        return result
+
+    monkeypatch.setattr(est, 'estimate', lambda *a, **k: announced(*a, **{n: w for n, w in k.items()
+                                                                           if n != 'on_solution'}))
+    session = simulate_session(SessionPlan.from_preset('default_lab', n_strokes=12, seed=41))
+    analyze_streams(pipeline, session.streams, session.truth)
+    early = 0
+    for order, calls, result in seen:
+        if not calls:
+            continue
+        x, v, cov = calls[-1]
+        assert (x, v) == (result.location_m, result.relative_speed_mps)
+        np.testing.assert_array_equal(cov, result.statistical_covariance)
+        if 'runner-up' in order and order.index('solution') < order.index('runner-up'):
+            early += 1
+            assert len(calls) == 1 or calls[0][:2] != calls[1][:2]   # announced again: the runner-up won
+        else:
+            assert len(calls) == 1
+    assert early >= 3
+
+
 def test_the_stage_hands_the_solution_over_before_the_consistency_refits(pipeline, monkeypatch):
     """The pipeline submits once, with the estimate's location and speed and the steps of its
     statistical covariance (which the consistency check then inflates), and uses the points."""

@@ -1025,10 +1025,11 @@ class ImpactEstimator:
         missing or invalid).
         flags: upstream flags, passed through into the result.
         on_solution(location m, speed m/s, statistical 3x3 covariance): called once the
-        joint fit has converged, before the consistency refits (about a fifth of the
-        estimate's time), so that a caller can start work that needs the solution (the
-        prediction helper); the returned Estimate has the same location, speed and
-        ``statistical_covariance``.
+        joint fit has converged, before the consistency refits, so that a caller can
+        start work that needs the solution (the prediction helper). When a runner-up
+        minimum is refined, it is called first with the best fit before that refit and
+        again only if the runner-up wins; the last call has the returned Estimate's
+        location, speed and ``statistical_covariance``.
         Never raises on bad data: returns a flagged Estimate (NaN if nothing fits).
         """
         start = time.perf_counter()
@@ -1417,6 +1418,24 @@ class ImpactEstimator:
                 flags.append('modal_location_shift_off_prior')
         return out
 
+    def _covariance(self, preps: List[_Prep], theta: np.ndarray, stats) -> tuple:
+        """Covariance over every free parameter (data + nuisance priors; NaN for the fixed
+        ones), its (location, speed, shift) 3x3 block, which includes the nuisances'
+        uncertainty, and whether the information was singular and its condition number."""
+        free, prior = self._layout(preps)
+        floor = max(self.model_error_fraction, 3.0 * self.surrogate_error if math.isfinite(self.surrogate_error) else 0.0)
+        info = np.zeros((theta.size, theta.size))
+        for st in stats.values():
+            n = st['jac'].shape[0]
+            var_eff = st['rss'] / st['dof'] * st['tau'] + n * (floor * st['model_rms']) ** 2
+            info += st['jac'].T @ st['jac'] / max(var_eff, 1e-300)
+        for k, sk in prior.items():
+            info[k, k] += 1.0 / sk ** 2
+        cov_free, singular, cond = invert_info(info[np.ix_(free, free)])
+        cov_all = np.full((theta.size, theta.size), np.nan)
+        cov_all[np.ix_(free, free)] = cov_free
+        return cov_all, cov_all[:3, :3].copy(), singular, cond
+
     def _fit(self, preps: List[_Prep], flags: List[str], start: float,
              on_solution: Optional[SolutionCallback] = None) -> Estimate:
         sigma0 = {p.name: self._initial_sigma(p) for p in preps}
@@ -1459,6 +1478,7 @@ class ImpactEstimator:
                                          first_max_iter=self.first_pass_max_iter)
         chi_best = self._chi2_eff(preps, stats, sigma, res.theta)
         alternatives = []
+        told = None   # the solution on_solution was given
         if second is not None:
             # refine the runner-up only when the grid says it could compete:
             # grid cost difference in tau-inflated units of the first fit's weights
@@ -1467,6 +1487,11 @@ class ImpactEstimator:
             s2 = max(prof[ig] / dof_tot, 1e-300)
             delta_grid = (prof[second[0]] - prof[ig]) / (s2 * tau_mean)
             if delta_grid < 4.0 * self.ambiguity_chi2 + 10.0:
+                if on_solution is not None:
+                    # the best fit stands unless the runner-up beats it (about two times in three):
+                    # the caller's work on it starts now, beside the runner-up's refit
+                    told = res
+                    on_solution(float(res.theta[0]), float(res.theta[1]), self._covariance(preps, res.theta, stats)[1])
                 # the runner-up with the best's final weights (one fit), so that
                 # the two costs compare directly
                 tau_best = {n: st['tau'] for n, st in stats.items()}
@@ -1486,23 +1511,10 @@ class ImpactEstimator:
                                              relative_speed_mps=float(res2.theta[1]),
                                              onset_shift_s=float(res2.theta[2]), delta_chi2=float(delta)))
         theta = res.theta
-        # covariance over every free parameter (data + nuisance priors), then the
-        # (location, speed, shift) block: the nuisances' uncertainty is included
-        free, prior = self._layout(preps)
-        floor = max(self.model_error_fraction, 3.0 * self.surrogate_error if math.isfinite(self.surrogate_error) else 0.0)
-        info = np.zeros((theta.size, theta.size))
-        for name, st in stats.items():
-            n = st['jac'].shape[0]
-            var_eff = st['rss'] / st['dof'] * st['tau'] + n * (floor * st['model_rms']) ** 2
-            info += st['jac'].T @ st['jac'] / max(var_eff, 1e-300)
-        for k, sk in prior.items():
-            info[k, k] += 1.0 / sk ** 2
-        cov_free, singular, cond = invert_info(info[np.ix_(free, free)])
-        cov_all = np.full((theta.size, theta.size), np.nan)
-        cov_all[np.ix_(free, free)] = cov_free
-        cov = cov_all[:3, :3].copy()
-        statistical = cov.copy()
-        if on_solution is not None:
+        cov_all, statistical, singular, cond = self._covariance(preps, theta, stats)
+        cov = statistical.copy()
+        prior = self._layout(preps)[1]
+        if on_solution is not None and res is not told:
             on_solution(float(theta[0]), float(theta[1]), statistical.copy())
         consistency = self._consistency(preps, stats, theta, counter) if self.consistency_check else {}
         if consistency:
