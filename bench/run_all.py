@@ -817,6 +817,7 @@ def section_predict(cache: Path, quick: bool) -> None:
         measured, times, rates = pipe._measured(win)
         est_args.append((times, measured, rates, tuple(win.flags)))
     n_est = max(len(est_args), min(len(est_args) * 3, 60 if quick else 300))
+    pipe.warm_up()   # as a node does: the first estimate loads the compiled fit from its cache
     w, cp = samples(lambda t, m, r, f: pipe.estimator.estimate(t, m, r, flags=f), est_args, n_est)
     rows.append(['ImpactEstimator.estimate (real windows from the detector)', len(est_args), n_est, w, cp, load()])
     proc_args = [(win, index.match(win.onset_ns)) for win in windows]
