@@ -1370,16 +1370,7 @@ class ImpactEstimator:
                                                  reweight=0, max_iter=self.consistency_max_iter)
             except Exception:  # noqa: BLE001 - a failed check adds nothing
                 continue
-            free, prior = self._layout([p])
-            info = np.zeros((sub.size, sub.size))
-            st = stats[p.name]
-            var_eff = st['rss'] / st['dof'] * st['tau']
-            info += st['jac'].T @ st['jac'] / max(var_eff, 1e-300)
-            for k, sk in prior.items():
-                info[k, k] += 1.0 / sk ** 2
-            cov_p, _, _ = invert_info(info[np.ix_(free, free)])
-            full = np.full((sub.size, sub.size), np.inf)
-            full[np.ix_(free, free)] = cov_p
+            full = self._covariance([p], sub, stats, model_error=False, unfitted=math.inf)[0]
             for k, limit in ((0, 0.25 * (hi - lo)), (1, 0.25 * max(theta[1], 1e-9))):
                 sk = math.sqrt(full[k, k]) if np.isfinite(full[k, k]) and full[k, k] >= 0 else math.inf
                 if not sk < limit:
@@ -1418,12 +1409,17 @@ class ImpactEstimator:
                 flags.append('modal_location_shift_off_prior')
         return out
 
-    def _covariance(self, preps: List[_Prep], theta: np.ndarray, stats) -> tuple:
-        """Covariance over every free parameter (data + nuisance priors; NaN for the fixed
-        ones), its (location, speed, shift) 3x3 block, which includes the nuisances'
-        uncertainty, and whether the information was singular and its condition number."""
+    def _covariance(self, preps: List[_Prep], theta: np.ndarray, stats, model_error: bool = True,
+                    unfitted: float = math.nan) -> tuple:
+        """Covariance over every free parameter (data + nuisance priors; ``unfitted`` for the
+        fixed ones), its (location, speed, shift) 3x3 block, which includes the nuisances'
+        uncertainty, and whether the information was singular and its condition number.
+        model_error: each sensor's variance also holds the model's own error (a fraction
+        ``model_error_fraction``, at least 3x the surrogate's, of its model rms); the
+        consistency check's single-sensor fits leave it out."""
         free, prior = self._layout(preps)
-        floor = max(self.model_error_fraction, 3.0 * self.surrogate_error if math.isfinite(self.surrogate_error) else 0.0)
+        floor = 0.0 if not model_error else max(
+            self.model_error_fraction, 3.0 * self.surrogate_error if math.isfinite(self.surrogate_error) else 0.0)
         info = np.zeros((theta.size, theta.size))
         for st in stats.values():
             n = st['jac'].shape[0]
@@ -1432,7 +1428,7 @@ class ImpactEstimator:
         for k, sk in prior.items():
             info[k, k] += 1.0 / sk ** 2
         cov_free, singular, cond = invert_info(info[np.ix_(free, free)])
-        cov_all = np.full((theta.size, theta.size), np.nan)
+        cov_all = np.full((theta.size, theta.size), unfitted)
         cov_all[np.ix_(free, free)] = cov_free
         return cov_all, cov_all[:3, :3].copy(), singular, cond
 
