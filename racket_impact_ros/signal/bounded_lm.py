@@ -1,5 +1,5 @@
 """The result of the inverse estimate's bounded Levenberg-Marquardt fit (the fit itself is
-compiled: ``lm_kernel.bounded_lm``), and the covariance from an information matrix with
+compiled: ``surrogate_kernel.bounded_lm``), and the covariance from an information matrix with
 unconstrained directions. No ROS imports."""
 from __future__ import annotations
 

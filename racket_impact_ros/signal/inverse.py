@@ -166,7 +166,7 @@ Method (and why)
    SVD's reduced space: the grid costs a few array operations per speed
    node, not one model evaluation per point. The tables are per unit speed,
    so the profiled amplitude is the start speed (clipped to the bounds).
-6. **Fit**: a bounded Levenberg-Marquardt (``lm_kernel.bounded_lm``) over
+6. **Fit**: a bounded Levenberg-Marquardt (``surrogate_kernel.bounded_lm``) over
    (location, speed, shift and the nuisances) with the analytic Jacobian of
    the surrogate, each evaluation giving the residuals and the Jacobian
    together. The whole fit is one compiled call (numba): the loop, the
@@ -220,7 +220,6 @@ in the velocity domain).
 """
 from __future__ import annotations
 
-import bisect
 import hashlib
 import json
 import logging
@@ -237,11 +236,10 @@ from scipy import interpolate, linalg
 from scipy import signal as sps
 
 from racket_impact_ros.signal.bounded_lm import LMResult, invert_info
-from racket_impact_ros.signal.lm_kernel import bounded_lm
 from racket_impact_ros.signal.estimate import Estimate, nan_estimate
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
-from racket_impact_ros.signal.surrogate_kernel import sensor_model, surrogate_bands
+from racket_impact_ros.signal.surrogate_kernel import bounded_lm, sensor_bands, sensor_model
 from racket_impact_ros.signal.window_math import (autocorr_time, cumtrapz, sample_rate_hz, true_runs, valid_rate,
                                                   zero_phase_filter)
 
@@ -462,8 +460,7 @@ class ImpactEstimator:
         self.method = ('svd-surrogate; lowpass %.0f Hz + DCT baseline %.0f Hz; grid(x,v-node,shift, amplitude '
                        'profiled) -> bounded Levenberg-Marquardt, reweighted; cov from J with residual-'
                        'autocorrelation inflation' % (self.lowpass_hz, self.baseline_hz))
-        self._sos_cache: Dict[float, np.ndarray] = {}
-        self._zi_cache: Dict[bytes, np.ndarray] = {}
+        self._sos_cache: Dict[tuple, Tuple[np.ndarray, np.ndarray]] = {}
         # on-disk cache of the surrogate tables: only with a caller-supplied key
         # describing the forward model (the callable itself cannot be hashed)
         self.cache_key = cache_key
@@ -494,19 +491,15 @@ class ImpactEstimator:
         self.surrogate_error = self._validate_surrogate() if validate_surrogate else math.nan
 
     # ------------------------------------------------------------------ surrogate
-    def _sos(self, fs: float, fc: float, order: Optional[int] = None) -> np.ndarray:
+    def _lowpass(self, fs: float, fc: float, order: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """The Butterworth low-pass at rate fs and cut-off fc (Hz) as second-order sections
+        and their ``scipy.signal.sosfilt_zi`` (both kept per filter)."""
         order = self.filter_order if order is None else int(order)
         key = (round(fs, 6), round(fc, 6), order)
         if key not in self._sos_cache:
-            self._sos_cache[key] = sps.butter(order, fc, btype='low', fs=fs, output='sos')
+            sos = sps.butter(order, fc, btype='low', fs=fs, output='sos')
+            self._sos_cache[key] = (sos, sps.sosfilt_zi(sos))
         return self._sos_cache[key]
-
-    def _sos_zi(self, sos: np.ndarray) -> np.ndarray:
-        """``scipy.signal.sosfilt_zi`` of a filter from ``_sos`` (kept per filter)."""
-        key = sos.tobytes()
-        if key not in self._zi_cache:
-            self._zi_cache[key] = sps.sosfilt_zi(sos)
-        return self._zi_cache[key]
 
     def _call_forward(self, x: float, v: float, t: np.ndarray) -> Dict[str, np.ndarray]:
         out = self.forward(float(x), float(v), t)
@@ -575,7 +568,7 @@ class ImpactEstimator:
         zero-padded to the sensor's largest rank."""
         nt = self._nt
         nx = self._x_nodes.size
-        sos = self._sos(1.0 / self._dt, self.lowpass_hz)
+        sos = self._lowpass(1.0 / self._dt, self.lowpass_hz)[0]
         raw: Dict[str, list] = {s: [] for s in self.sensors}
         pos = self._tm >= 0.0   # the forward model is zero before contact: call it on t >= 0 only
         ipos = np.nonzero(pos)[0]
@@ -667,14 +660,11 @@ class ImpactEstimator:
             gd[:, :-1] = gb[:, 1:] - gb[:, :-1]
             self._tables[s] = _Table(coef, dcoef, basis, dbasis, ranks.astype(int), None, cd, tuple(gathers), R,
                                      gb, gd, gather_all=gather_all)
-        self._u_list = [float(u) for u in self._u_nodes]
-        self._du = np.diff(self._u_nodes)
         self._inv_dt = 1.0 / self._dt
         # cubic Lagrange denominators per bracket start
-        un = self._u_list
-        self._lag_den = [[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a) for a in range(4)]
-                         for i0 in range(len(un) - 3)]
-        self._lag_den_array = np.array(self._lag_den)
+        un = [float(u) for u in self._u_nodes]
+        self._lag_den = np.array([[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a)
+                                   for a in range(4)] for i0 in range(len(un) - 3)])
 
     # ------------------------------------------------------------------ cache
     def _probe_points(self):
@@ -776,7 +766,7 @@ class ImpactEstimator:
         off-node (location, speed) points, on the unfiltered... filtered signals."""
         rng = np.random.default_rng(12345)
         lo, hi = self.bounds_location_m
-        sos = self._sos(1.0 / self._dt, self.lowpass_hz)
+        sos = self._lowpass(1.0 / self._dt, self.lowpass_hz)[0]
         num = den = 0.0
         t_eval = np.arange(-self.window_pre_s, self.window_post_s, 1.0 / 10000.0)
         for _ in range(n):
@@ -801,26 +791,6 @@ class ImpactEstimator:
         return {s: self._model_value(s, t, location_m, relative_speed_mps, onset_shift_s, time_scale)
                 for s in self.sensors}
 
-    def _brackets(self, x: float, v: float):
-        """Cubic Lagrange weights (and their d/du, u = ln v) over the four
-        speed nodes around v, and the fine location cell."""
-        un = self._u_list
-        u = math.log(v)
-        i = bisect.bisect_left(un, u) - 1
-        i0 = min(max(i - 1, 0), len(un) - 4)
-        d0, d1, d2, d3 = u - un[i0], u - un[i0 + 1], u - un[i0 + 2], u - un[i0 + 3]
-        k0, k1, k2, k3 = self._lag_den[i0]
-        w = np.array([d1 * d2 * d3 * k0, d0 * d2 * d3 * k1, d0 * d1 * d3 * k2, d0 * d1 * d2 * k3])
-        dw = np.array([(d2 * d3 + d1 * d3 + d1 * d2) * k0, (d2 * d3 + d0 * d3 + d0 * d2) * k1,
-                       (d1 * d3 + d0 * d3 + d0 * d1) * k2, (d1 * d2 + d0 * d2 + d0 * d1) * k3])
-        return (i0, w, dw, *self._cell(x))
-
-    def _cell(self, x: float) -> Tuple[int, float]:
-        """The fine location cell of x (m) and the position in it (0..1, beyond on the ends)."""
-        fx = (x - self._xf0) / self._dxf
-        j = min(max(int(math.floor(fx)), 0), self._nf - 2)
-        return j, fx - j
-
     def _bands(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
                beta: float = 1.0, modal_shift: float = 0.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Surrogate of sensor ``s`` at times t (s, relative to the detected onset) for a hit
@@ -831,20 +801,12 @@ class ImpactEstimator:
         hand-held frame's modal time constants) for a split sensor; otherwise one band, the
         whole response at alpha (t - shift). A split sensor's modal part is that of a hit at
         x + modal_shift (m). Also returns t - shift (s) and the bands' time scales. Compiled:
-        ``surrogate_kernel.surrogate_bands``."""
+        ``surrogate_kernel.sensor_bands``, the fit's own evaluation."""
         tab = self._tables[s]
-        i0, w, dw, j, fr = self._brackets(x, v)
-        rel = t - shift
-        if s in self._split:
-            scales = np.array([beta, alpha])
-            jm, frm = self._cell(x + modal_shift)
-            cells, fracs = np.array([j, jm]), np.array([fr, frm])
-        else:
-            scales = np.array([alpha])
-            cells, fracs = np.array([j]), np.array([fr])
-        bands = surrogate_bands(tab.gather_all, tab.cd, cells, fracs, i0, w, dw, float(v), rel, scales, self._t0,
-                                self._inv_dt, self._nt, self._u_nodes.size)
-        return bands, rel, scales
+        return sensor_bands(tab.gather_all, tab.cd, s in self._split, self._u_nodes, self._lag_den, self._xf0,
+                            self._dxf, self._nf, self._t0, self._inv_dt, self._nt,
+                            np.ascontiguousarray(t, dtype=float), float(x), float(v), float(shift), float(alpha),
+                            float(beta), float(modal_shift))
 
     def _model_value(self, s: str, t: np.ndarray, x: float, v: float, shift: float = 0.0,
                      alpha: float = 1.0) -> np.ndarray:
@@ -917,9 +879,9 @@ class ImpactEstimator:
             fc = 0.45 * fs
             if 'low_sample_rate' not in flags:
                 flags.append('low_sample_rate')
-        sos = self._sos(fs, fc)
+        sos, zi = self._lowpass(fs, fc)
         try:
-            yf = zero_phase_filter(sos, self._sos_zi(sos), ag - ag[0]) + ag[0]
+            yf = zero_phase_filter(sos, zi, ag - ag[0]) + ag[0]
         except ValueError:
             flags.append(f'unusable_sensor:{name}')
             flags.append('short_window')
@@ -1207,7 +1169,7 @@ class ImpactEstimator:
         tab = self._tables[p.name]
         split = p.name in self._split
         modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
-        return sensor_model(tab.gather_all, tab.cd, split, self._u_nodes, self._lag_den_array, self._xf0, self._dxf,
+        return sensor_model(tab.gather_all, tab.cd, split, self._u_nodes, self._lag_den, self._xf0, self._dxf,
                             self._nf, self._t0, self._inv_dt, self._nt, p.t, p.q, float(theta[0]), float(theta[1]),
                             float(theta[2]), float(theta[3]), float(theta[4]), float(theta[5 + 2 * ns]),
                             math.exp(theta[5 + i]), modal_scale, theta.size, 5 + i, 5 + ns + i if split else -1,
@@ -1222,7 +1184,7 @@ class ImpactEstimator:
         return r, jac
 
     def _problem(self, preps, weight, theta: np.ndarray) -> tuple:
-        """The weighted least-squares problem as ``lm_kernel.weighted_residuals`` takes it after
+        """The weighted least-squares problem as ``surrogate_kernel.weighted_residuals`` takes it after
         the free parameters: (full parameter vector ``theta`` holding the fixed ones, free
         indices, then per sensor its surrogate tables, split flag, times, baseline basis, data
         and row weight ``weight[name]``, the surrogate's axes, and the nuisance priors' rows)."""
@@ -1237,12 +1199,12 @@ class ImpactEstimator:
         return (theta, free, tuple(t.gather_all for t in tables), tuple(t.cd for t in tables),
                 np.array([p.name in self._split for p in preps]), tuple(np.ascontiguousarray(p.t) for p in preps),
                 tuple(np.ascontiguousarray(p.q) for p in preps), tuple(np.ascontiguousarray(p.y) for p in preps),
-                np.array([float(weight[p.name]) for p in preps]), self._u_nodes, self._lag_den_array, self._xf0,
+                np.array([float(weight[p.name]) for p in preps]), self._u_nodes, self._lag_den, self._xf0,
                 self._dxf, self._nf, self._t0, self._inv_dt, self._nt, bool(self.fit_modal_shift), pidx, pmean, psig,
                 np.ascontiguousarray(pjac[:, free]))
 
     def _solve(self, preps, weight, theta0, counter, max_iter: int = 40):
-        """Bounded LM fit (``lm_kernel.bounded_lm``) of ``_problem`` from theta0; returns an
+        """Bounded LM fit (``surrogate_kernel.bounded_lm``) of ``_problem`` from theta0; returns an
         LMResult with the full parameter vector ``theta`` and the per-sensor (model, Jacobian)
         ``pieces`` there."""
         lb, ub = self._bounds(preps)

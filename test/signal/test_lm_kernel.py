@@ -1,4 +1,4 @@
-"""The inverse estimate's compiled fit (``lm_kernel``) against independent numerics: its
+"""The inverse estimate's compiled fit (``surrogate_kernel.bounded_lm``) against independent numerics: its
 Jacobian against central differences of its own residuals, and its solution against
 scipy's trust-region least squares (``scipy.optimize.least_squares``, method 'trf') on
 the same weighted problem, for windows made by the predictor (not the surrogate the fit
@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import least_squares
 
 from racket_impact_ros.pipeline import ImpactPipeline
-from racket_impact_ros.signal.lm_kernel import weighted_residuals
+from racket_impact_ros.signal.surrogate_kernel import weighted_residuals
 
 RATE_HZ = 20000.0
 
