@@ -1165,15 +1165,10 @@ class ImpactEstimator:
         location plus the modal location shift), with the baseline basis projected out
         (``surrogate_kernel.sensor_model``: the steps of ``_bands`` and the projection in one
         compiled call)."""
-        ns = (theta.size - 6) // 2
         tab = self._tables[p.name]
-        split = p.name in self._split
-        modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
-        return sensor_model(tab.gather_all, tab.cd, split, self._u_nodes, self._lag_den, self._xf0, self._dxf,
-                            self._nf, self._t0, self._inv_dt, self._nt, p.t, p.q, float(theta[0]), float(theta[1]),
-                            float(theta[2]), float(theta[3]), float(theta[4]), float(theta[5 + 2 * ns]),
-                            math.exp(theta[5 + i]), modal_scale, theta.size, 5 + i, 5 + ns + i if split else -1,
-                            5 + 2 * ns if split and self.fit_modal_shift else -1)
+        return sensor_model(tab.gather_all, tab.cd, p.name in self._split, self._u_nodes, self._lag_den, self._xf0,
+                            self._dxf, self._nf, self._t0, self._inv_dt, self._nt, np.ascontiguousarray(p.t),
+                            np.ascontiguousarray(p.q), np.asarray(theta, dtype=float), i, bool(self.fit_modal_shift))
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)

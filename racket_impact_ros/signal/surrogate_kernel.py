@@ -198,15 +198,18 @@ def sensor_bands(gather: np.ndarray, cd: np.ndarray, split: bool, u_nodes: np.nd
 @njit(cache=True, nogil=True)
 def sensor_model(gather: np.ndarray, cd: np.ndarray, split: bool, u_nodes: np.ndarray, lag_den: np.ndarray,
                  x0: float, dx: float, n_cells: int, t0: float, inv_dt: float, nt: int,
-                 t: np.ndarray, q: np.ndarray, x: float, v: float, shift: float, alpha: float, beta: float,
-                 modal_shift: float, gain: float, modal_scale: float, n_theta: int, col_gain: int,
-                 col_modal: int, col_modal_shift: int) -> tuple:
-    """One sensor's projected model and Jacobian at one parameter point, in one compiled call:
-    ``sensor_bands`` and ``projected_sensor_model`` of them."""
+                 t: np.ndarray, q: np.ndarray, theta: np.ndarray, s: int, fit_modal_shift: bool) -> tuple:
+    """Sensor ``s``'s projected model and Jacobian at the estimator's parameter vector
+    ``theta`` (6 + 2 ns entries for ns sensors, layout in the module docstring), in one
+    compiled call: ``sensor_bands`` and ``projected_sensor_model`` of them, with the gain
+    exp(theta[5 + s]) and, for a split sensor, the modal scale exp(theta[5 + ns + s]) and
+    the modal location shift (its Jacobian column only when ``fit_modal_shift``)."""
+    ns = (theta.size - 6) // 2
+    modal_scale = math.exp(theta[5 + ns + s]) if split else 1.0
     bands, rel, scales = sensor_bands(gather, cd, split, u_nodes, lag_den, x0, dx, n_cells, t0, inv_dt, nt, t,
-                                      x, v, shift, alpha, beta, modal_shift)
-    return projected_sensor_model(bands, rel, scales, v, gain, modal_scale, q, n_theta, col_gain, col_modal,
-                                  col_modal_shift)
+                                      theta[0], theta[1], theta[2], theta[3], theta[4], theta[5 + 2 * ns])
+    return projected_sensor_model(bands, rel, scales, theta[1], math.exp(theta[5 + s]), modal_scale, q, theta.size,
+                                  5 + s, 5 + ns + s if split else -1, 5 + 2 * ns if split and fit_modal_shift else -1)
 
 
 #: Status codes of ``bounded_lm`` (as scipy.optimize.least_squares): small gradient, small
@@ -232,12 +235,8 @@ def weighted_residuals(phi, base, free, gathers, cds, splits, ts, qs, ys, wts, u
     jac = np.empty((n_rows, nfree))
     row = 0
     for s in range(ns):
-        split = splits[s]
-        modal_scale = math.exp(theta[5 + ns + s]) if split else 1.0
-        m, j = sensor_model(gathers[s], cds[s], split, u_nodes, lag_den, x0, dx, n_cells, t0, inv_dt, nt,
-                            ts[s], qs[s], theta[0], theta[1], theta[2], theta[3], theta[4], theta[5 + 2 * ns],
-                            math.exp(theta[5 + s]), modal_scale, theta.size, 5 + s, 5 + ns + s if split else -1,
-                            5 + 2 * ns if split and fit_modal_shift else -1)
+        m, j = sensor_model(gathers[s], cds[s], splits[s], u_nodes, lag_den, x0, dx, n_cells, t0, inv_dt, nt,
+                            ts[s], qs[s], theta, s, fit_modal_shift)
         w = wts[s]
         y = ys[s]
         for i in range(m.size):
