@@ -237,6 +237,7 @@ from scipy import signal as sps
 
 from racket_impact_ros.signal.bounded_lm import LMResult, invert_info
 from racket_impact_ros.signal.estimate import Estimate, nan_estimate
+from racket_impact_ros.signal.grid_kernel import grid_moments, packed_outer
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
 from racket_impact_ros.signal.surrogate_kernel import bounded_lm, sensor_bands, sensor_model
@@ -285,8 +286,7 @@ class _Table:
     cd: Optional[np.ndarray] = None     # (nf, nv, 2, R): coef and dcoef, location-major
     gather: Tuple[np.ndarray, ...] = ()  # per band (nt * nv, 4R), see _finish_tables
     R: int = 0
-    grid_b0: Optional[np.ndarray] = None  # (nv', nt, R): basis on the grid's strided speed nodes
-    grid_bd: Optional[np.ndarray] = None  # (nv', nt, R): its forward difference in time
+    grid_table: Optional[np.ndarray] = None  # (nt, nv', 2R): basis on the grid's strided speed nodes, its forward difference
     grid_coef: Any = None                 # (key, coef^T, coef (x) coef) on the grid locations (lazy)
     gather_all: Optional[np.ndarray] = None  # the bands' gather tables stacked (split sensors: both)
 
@@ -655,11 +655,12 @@ class ImpactEstimator:
                 gathers.append(g.reshape(nt * nv, 4 * R))
             gather_all = np.concatenate(gathers if s in self._split else gathers[:1], axis=0)
             cd = np.ascontiguousarray(np.stack([coef, dcoef], axis=2).transpose(1, 0, 2, 3))  # (nf, nv, 2, R)
-            gb = np.ascontiguousarray(basis[::self.grid_speed_stride].transpose(0, 2, 1))  # (nv', nt, R)
-            gd = np.zeros_like(gb)
-            gd[:, :-1] = gb[:, 1:] - gb[:, :-1]
+            gb = basis[::self.grid_speed_stride].transpose(2, 0, 1)              # (nt, nv', R)
+            grid_table = np.zeros((nt, gb.shape[1], 2 * R))                     # [basis_k, basis_k+1 - basis_k]
+            grid_table[:, :, :R] = gb
+            grid_table[:-1, :, R:] = gb[1:] - gb[:-1]
             self._tables[s] = _Table(coef, dcoef, basis, dbasis, ranks.astype(int), None, cd, tuple(gathers), R,
-                                     gb, gd, gather_all=gather_all)
+                                     grid_table, gather_all=gather_all)
         self._inv_dt = 1.0 / self._dt
         # cubic Lagrange denominators per bracket start
         un = [float(u) for u in self._u_nodes]
@@ -1078,26 +1079,14 @@ class ImpactEstimator:
             tab = self._tables[p.name]
             w = 1.0 / sigma[p.name] ** 2
             yy += w * float(p.y @ p.y)
-            R = tab.R
             key = (stride, ng, lo, hi)
             if tab.grid_coef is None or tab.grid_coef[0] != key:
                 c = tab.coef[::stride, jg]                                             # (nv, ng, R)
-                cc = (c[..., :, None] * c[..., None, :]).reshape(nv, ng, R * R)
                 tab.grid_coef = (key, np.ascontiguousarray(c.transpose(0, 2, 1)),
-                                 np.ascontiguousarray(cc.transpose(0, 2, 1)))
-            _, ct, cct = tab.grid_coef                                                 # (nv, R, ng), (nv, R^2, ng)
-            # all time scales and shifts in one gather on the strided speed nodes:
-            # basis_k + f (basis_k+1 - basis_k), (nv, na * ns, N, R)
-            tt = (alphas[:, None, None] * (p.t[None, None, :] - shifts[None, :, None]) - self._t0) * self._inv_dt
-            k = np.clip(tt.astype(np.intp), 0, self._nt - 2).reshape(na * ns, -1)
-            f = (tt.reshape(na * ns, -1) - k)[None, :, :, None]
-            b = np.take(tab.grid_b0, k, axis=1) + np.take(tab.grid_bd, k, axis=1) * f
-            bt = b.swapaxes(-1, -2)                                                    # (nv, na*ns, R, N)
-            qy = bt @ p.y                                                              # (nv, na*ns, R)
-            bq = bt @ p.q                                                              # (nv, na*ns, R, nb)
-            gram = (bt @ b - bq @ bq.swapaxes(-1, -2)).reshape(nv, na * ns, R * R)
-            num += w * (qy @ ct).reshape(nv, na, ns, ng)
-            den += w * (gram @ cct).reshape(nv, na, ns, ng)
+                                 np.ascontiguousarray(packed_outer(c).transpose(0, 2, 1)))
+            _, ct, cct = tab.grid_coef                                       # (nv, R, ng), (nv, R (R + 1) / 2, ng)
+            grid_moments(tab.grid_table, ct, cct, np.ascontiguousarray(p.t), np.ascontiguousarray(p.y),
+                         np.ascontiguousarray(p.q), w, alphas, shifts, self._t0, self._inv_dt, self._nt, num, den)
         num = num.transpose(1, 0, 3, 2)                                                # (na, nv, ng, ns)
         den = den.transpose(1, 0, 3, 2)
         with np.errstate(divide='ignore', invalid='ignore'):

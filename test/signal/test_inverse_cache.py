@@ -40,7 +40,7 @@ def _tables_equal(a: ImpactEstimator, b: ImpactEstimator) -> bool:
     for s in a.sensors:
         ta, tb = a._tables[s], b._tables[s]
         arrays = [(ta.coef, tb.coef), (ta.dcoef, tb.dcoef), (ta.basis, tb.basis), (ta.dbasis, tb.dbasis),
-                  (ta.rank, tb.rank), (ta.cd, tb.cd), (ta.grid_b0, tb.grid_b0), (ta.grid_bd, tb.grid_bd)]
+                  (ta.rank, tb.rank), (ta.cd, tb.cd), (ta.grid_table, tb.grid_table)]
         arrays += list(zip(ta.gather, tb.gather))
         if not all(x.shape == y.shape and np.array_equal(x, y) for x, y in arrays):
             return False
