@@ -1,5 +1,6 @@
 """Small numerical helpers of the inverse estimate on sampled windows: integration,
-sample rates, runs of a mask, residual correlation time. No ROS imports."""
+sample rates, runs of a mask, residual correlation time (compiled by numba, cached on
+disk), the zero-phase low-pass. No ROS imports."""
 from __future__ import annotations
 
 import math
@@ -7,6 +8,7 @@ from typing import Any, List, Tuple
 
 import numpy as np
 import scipy.signal as sps
+from numba import njit
 
 
 def cumtrapz(a: np.ndarray, dt) -> np.ndarray:
@@ -44,24 +46,36 @@ def true_runs(mask: np.ndarray) -> List[Tuple[int, int]]:
     return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
 
 
+@njit(cache=True, nogil=True)
 def autocorr_time(r: np.ndarray) -> float:
     """Integrated autocorrelation time in samples: 1 + 2 * sum of the
-    initial positive autocorrelations (Geyer's initial positive sequence)."""
+    initial positive autocorrelations (Geyer's initial positive sequence), over
+    the lags below n / 2, at most n / 4. The sums are direct (the sequence
+    usually ends within a few dozen lags of a window of some 70 residuals: this
+    is cheaper than the transform, and compiled, as the fit calls it about ten
+    times per impact)."""
     n = r.size
     if n < 8:
         return 1.0
-    r = r - r.mean()
-    var = float(np.dot(r, r))
+    mean = 0.0
+    for i in range(n):
+        mean += r[i]
+    mean /= n
+    d = r - mean
+    var = 0.0
+    for i in range(n):
+        var += d[i] * d[i]
     if var <= 0:
         return 1.0
-    nfft = 1 << int(math.ceil(math.log2(2 * n)))
-    spec = np.fft.rfft(r, nfft)
-    acf = np.fft.irfft(spec * np.conj(spec), nfft)[:n // 2] / var
-    lags = acf[1:]
-    ended = lags <= 0
-    initial = lags[:int(np.argmax(ended))] if ended.any() else lags   # up to the first non-positive lag
-    total = 1.0 + 2.0 * float(np.sum(initial))
-    return float(min(max(total, 1.0), n / 4.0))
+    total = 1.0
+    for lag in range(1, n // 2):
+        acc = 0.0
+        for i in range(n - lag):
+            acc += d[i] * d[i + lag]
+        if acc <= 0:
+            break
+        total += 2.0 * acc / var
+    return min(max(total, 1.0), n / 4.0)
 
 
 def zero_phase_filter(sos: np.ndarray, zi: np.ndarray, x: np.ndarray) -> np.ndarray:
