@@ -286,7 +286,7 @@ class _Table:
     cd: Optional[np.ndarray] = None     # (nf, nv, 2, R): coef and dcoef, location-major
     gather: Tuple[np.ndarray, ...] = ()  # per band (nt * nv, 4R), see _finish_tables
     R: int = 0
-    grid_table: Optional[np.ndarray] = None  # (nt, nv', 2R): basis on the grid's strided speed nodes, its forward difference
+    grid_table: Optional[np.ndarray] = None  # (nt, nv', 2R): basis on the grid's speed nodes, its step difference
     grid_coef: Any = None                 # (key, coef^T, coef (x) coef) on the grid locations (lazy)
     gather_all: Optional[np.ndarray] = None  # the bands' gather tables stacked (split sensors: both)
 
@@ -959,15 +959,19 @@ class ImpactEstimator:
         ag = a[good]
         if ag.size < 16:
             return out
-        med = float(np.median(ag))
-        head = ag[:max(8, ag.size // 8)]  # the quiet lead-in (a window can be mostly clipped)
-        spread = min(float(np.median(np.abs(ag - med))), float(np.median(np.abs(head - np.median(head))))) + 1e-12
+        runs = []
         for extreme in (float(ag.max()), float(ag.min())):
-            if abs(extreme - med) < 5.0 * spread:
-                continue
             tol = 1e-6 * abs(extreme) + 1e-12
             at = good & (np.abs(a - extreme) <= tol)
             if int(at.sum()) >= self.saturation_run:
+                runs.append((extreme, at))
+        if not runs:
+            return out     # no extreme is held: nothing is clipped (the medians are not needed)
+        med = float(np.median(ag))
+        head = ag[:max(8, ag.size // 8)]  # the quiet lead-in (a window can be mostly clipped)
+        spread = min(float(np.median(np.abs(ag - med))), float(np.median(np.abs(head - np.median(head))))) + 1e-12
+        for extreme, at in runs:
+            if abs(extreme - med) >= 5.0 * spread:
                 out |= at
         return out
 

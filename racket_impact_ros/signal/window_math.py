@@ -82,15 +82,48 @@ def zero_phase_filter(sos: np.ndarray, zi: np.ndarray, x: np.ndarray) -> np.ndar
     """``scipy.signal.sosfiltfilt(sos, x)`` of a 1-D ``x`` (its default odd extension of
     3 x the filter's taps at each end) with the steady-state initial conditions ``zi`` =
     ``scipy.signal.sosfilt_zi(sos)`` given, so that a filter used on every window computes
-    them once: the same steps and calls as sosfiltfilt, hence the same numbers (about half
-    of its time was zi and argument checks). ValueError when x is not longer than the
-    extension, as sosfiltfilt."""
+    them once. The passes are compiled (``_filtfilt``) with scipy's own recursion (direct
+    form II transposed, the same operations in the same order), hence the same numbers;
+    scipy's argument checks and copies had been most of its time on a window of some 650
+    samples. ValueError when x is not longer than the extension, as sosfiltfilt."""
     n_sections = sos.shape[0]
     edge = 3 * (2 * n_sections + 1 - min(int(np.sum(sos[:, 2] == 0)), int(np.sum(sos[:, 5] == 0))))
     if x.shape[0] <= edge:
         raise ValueError(f'The length of the input vector x must be greater than padlen, which is {edge}.')
-    ext = np.concatenate((2 * x[:1] - x[edge:0:-1], x, 2 * x[-1:] - x[-2:-(edge + 2):-1]))
-    zi = zi.reshape(n_sections, 2)
-    y, _ = sps.sosfilt(sos, ext, zi=zi * ext[:1])
-    y, _ = sps.sosfilt(sos, y[::-1], zi=zi * y[-1:])
-    return y[::-1][edge:-edge]
+    sections = np.ascontiguousarray(sos, dtype=np.float64)
+    state = np.ascontiguousarray(zi, dtype=np.float64).reshape(n_sections, 2)
+    return _filtfilt(sections, state, np.ascontiguousarray(x, dtype=np.float64), edge)
+
+
+@njit(cache=True, nogil=True)
+def _sos_pass(sos: np.ndarray, state: np.ndarray, x: np.ndarray, reverse: bool) -> np.ndarray:
+    """One pass of the second-order sections over x (forwards, or backwards with the output
+    in x's order), from ``state`` (n_sections, 2; modified): scipy's ``_sosfilt`` step."""
+    n = x.size
+    y = np.empty(n)
+    for j in range(n):
+        i = n - 1 - j if reverse else j
+        x_cur = x[i]
+        for s in range(sos.shape[0]):
+            x_new = sos[s, 0] * x_cur + state[s, 0]
+            state[s, 0] = sos[s, 1] * x_cur - sos[s, 4] * x_new + state[s, 1]
+            state[s, 1] = sos[s, 2] * x_cur - sos[s, 5] * x_new
+            x_cur = x_new
+        y[i] = x_cur
+    return y
+
+
+@njit(cache=True, nogil=True)
+def _filtfilt(sos: np.ndarray, zi: np.ndarray, x: np.ndarray, edge: int) -> np.ndarray:
+    """sosfiltfilt's steps: odd extension by ``edge`` samples at each end, a forward pass
+    from zi x the first extended sample, a backward pass from zi x the last output, the
+    extension cut off."""
+    n = x.size
+    ext = np.empty(n + 2 * edge)
+    for i in range(edge):
+        ext[i] = 2.0 * x[0] - x[edge - i]
+        ext[edge + n + i] = 2.0 * x[n - 1] - x[n - 2 - i]
+    ext[edge:edge + n] = x
+    y = _sos_pass(sos, zi * ext[0], ext, False)
+    y = _sos_pass(sos, zi * y[y.size - 1], y, True)
+    return y[edge:edge + n].copy()
