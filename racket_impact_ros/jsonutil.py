@@ -18,10 +18,17 @@ def lookup(record: Any, path: Iterable[str]) -> Any:
     return value
 
 
+def _key(key: Any) -> str:
+    """A dict key as JSON writes it (true / false / null for booleans and None, str otherwise)."""
+    if key is None or isinstance(key, (bool, np.bool_)):
+        return json.dumps(None if key is None else bool(key))
+    return str(key)
+
+
 def json_safe(value: Any) -> Any:
     """A copy of ``value`` that ``json.dumps(..., allow_nan=False)`` accepts."""
     if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
+        return {_key(k): json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [json_safe(v) for v in value]
     if isinstance(value, np.ndarray):
@@ -36,6 +43,25 @@ def json_safe(value: Any) -> Any:
     return value
 
 
+def _numpy_default(value: Any) -> Any:
+    """``json.dumps``'s fallback for the numpy values ``json_safe`` converts (arrays, scalars)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    raise TypeError(f'{type(value).__name__} is not JSON serializable')
+
+
 def dumps(value: Any) -> str:
-    """Strict JSON text of a record."""
-    return json.dumps(json_safe(value), allow_nan=False, separators=(',', ':'))
+    """Strict JSON text of a record: the text of ``json_safe(value)``. A record without
+    non-finite numbers or odd keys is encoded directly (the C encoder, numpy values through
+    ``_numpy_default``: the same text at about half the cost of copying the record first);
+    one with them (NaN, inf -> null) goes through ``json_safe``."""
+    try:
+        return json.dumps(value, allow_nan=False, separators=(',', ':'), default=_numpy_default)
+    except (ValueError, TypeError):
+        return json.dumps(json_safe(value), allow_nan=False, separators=(',', ':'))
