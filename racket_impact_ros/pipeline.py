@@ -31,8 +31,8 @@ from racket_impact_ros import config, jsonutil
 from racket_impact_ros.model.bending_wave import WaveTravel
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
-from racket_impact_ros.prediction_points import (SigmaPoints, prediction_at, prediction_record, sigma_of, sigma_points,
-                                                 sigma_steps)
+from racket_impact_ros.prediction_points import (PointValues, SigmaPlan, SigmaPoints, difference_point, prediction_at,
+                                                 prediction_record, sigma_of, sigma_points, sigma_steps)
 from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, ImpactDetector, ImpactWindow, SensorWindow,
                                              stream_blocks)
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
@@ -262,7 +262,7 @@ class ImpactPipeline:
                                            {s: i[2] for s, i in inputs.items()},
                                            on_solution=start_predictions if helper is not None else None)
         at_truth = self._predict_at_truth(truth) if truth is not None else None
-        points = helper.collect() if any(submitted) else None
+        points = helper.collect(self._difference_point) if any(submitted) else None
         prediction, sigma = self._predict_with_sigma(estimate, points) if estimate.ok else (None, None)
         wall_s, cpu_s = clock.elapsed()
         return WindowEstimate(estimate, prediction, sigma, inputs, wall_s, truth, at_truth, cpu_s=cpu_s)
@@ -417,6 +417,10 @@ class ImpactPipeline:
     def _predict_at(self, location_m: float, relative_speed_mps: float) -> dict:
         """The record's prediction at (location m, relative speed m/s), see ``prediction_points``."""
         return prediction_record(prediction_at(self.predictor, self.support, location_m, relative_speed_mps))
+
+    def _difference_point(self, plan: SigmaPlan, k: int) -> PointValues:
+        """This process's share of the prediction helper's work: difference point ``k`` of ``plan``."""
+        return difference_point(self.predictor, self.support, plan, k)
 
     def _predict_with_sigma(self, estimate: Estimate, points: Optional[SigmaPoints] = None) -> tuple:
         """Prediction at the estimate and 1-sigma of its scalars (``prediction_points``): the

@@ -1,62 +1,105 @@
-"""The five predictions of an impact's ``prediction_sigma``, made in a helper process.
+"""The five predictions of an impact's ``prediction_sigma``, shared with a helper process.
 
 In the live node's pipeline child the estimate stage is the inverse fit, then the
-estimator's consistency refits, then five predictions (``prediction_points``): about a
-third of the stage. Those predictions need only the fit's solution and its statistical
-covariance, which are known before the consistency refits start
-(``ImpactEstimator.estimate``'s ``on_solution``), so the child hands them to this
-helper, which makes them on the other core while the child finishes the estimate (and
-the prediction at the truth), and collects them afterwards. The result is the same as
-making them in turn (:func:`prediction_points.sigma_points` either way).
+estimator's consistency refits, then five predictions (``prediction_points``): the
+prediction at the estimate and four difference points around it. They need only the
+fit's solution and its statistical covariance, which are known before the consistency
+refits start (``ImpactEstimator.estimate``'s ``on_solution``), so the child hands them to
+this helper, which starts on them on the other core while the child finishes the
+estimate (and the prediction at the truth). When the child is done with that, it joins
+in: the helper works through the difference points from the first, the child from the
+last, each point made once unless both reach it together, and the child tells the
+helper to stop when all are in. The result is the same as making them in turn
+(``prediction_points.sigma_points``: the same functions on the same inputs), whoever
+made which.
 
-Requests go over a ``multiprocessing`` pipe written and read by the calling thread
+Messages go over a ``multiprocessing`` pipe written and read by the calling thread
 ('spawn' context, as ``pipeline_process``, which starts the helper beside the pipeline
-child and hands the child the pipe) and are served in order; the estimator may announce
-its best fit before it refines a runner-up and announce the runner-up if that wins, so a
-request may be superseded: the helper skips one whose successor is already waiting, and
-``collect`` returns the last one's predictions. A helper that cannot start or dies is
-given up: ``submit`` then returns False and the caller makes the predictions itself, so
-nothing is lost (as for a request whose predictions raised). The helper ends at end of file on its pipe (its parent is
-gone). ROS-free.
+child and hands the child the pipe), each tagged with its request's number. Per request
+the helper sends ('plan', n, SigmaPlan) -- the central prediction and where the
+difference points lie --, then ('point', n, k, PointValues) for k = 0, 1, ... and
+('end', n, None); ('error', n, exception) ends a request whose predictions raised.
+Before each prediction it looks at the pipe: a newer request (the estimator announces
+its best fit before it refines a runner-up, and the runner-up if that wins) or a stop
+ends the current one. ``collect`` reads the last request's messages and drops the
+others. A helper that cannot start or dies is given up: ``submit`` then returns False and
+the caller makes the predictions itself, so nothing is lost (as for a request whose
+predictions raised). The helper ends at end of file on its pipe (its parent is gone) or
+at a None message. ROS-free.
 """
 from __future__ import annotations
 
 import multiprocessing
 import signal
-from typing import Callable, Optional, Tuple
+from typing import Callable, Dict, Optional, Tuple
 
 from racket_impact_ros.model.predictor import Predictor
-from racket_impact_ros.prediction_points import SigmaPoints, sigma_points
+from racket_impact_ros.prediction_points import (PointValues, SigmaPlan, SigmaPoints, assemble, difference_point,
+                                                 sigma_plan)
 from racket_impact_ros.process_stop import stop_over_pipe
 
 #: Longest wait (s) for the helper to build its predictor, and for it to end at ``close``.
 START_TIMEOUT_S = 60.0
 CLOSE_TIMEOUT_S = 5.0
 
+#: A share of the difference points: (plan, k) -> the PointValues of point k (the caller's own predictor).
+PointMaker = Callable[[SigmaPlan, int], PointValues]
+
+
+#: No message interrupted the request.
+_NOTHING = object()
+
+
+class _Interrupted(Exception):
+    """A message came in while the helper worked on a request: it ends that request."""
+
+    def __init__(self, message):
+        super().__init__('interrupted')
+        self.message = message
+
+
+def _serve(conn, predictor: Predictor, support: str, request) -> None:
+    """Send one request's plan and points, looking at the pipe before each prediction."""
+    _, n, location_m, speed_mps, steps = request
+
+    def check() -> None:
+        if conn.poll(0):
+            raise _Interrupted(conn.recv())
+
+    check()
+    plan = sigma_plan(predictor, support, location_m, speed_mps, steps)
+    conn.send(('plan', n, plan))
+    for k in range(len(plan.points)):
+        check()
+        conn.send(('point', n, k, difference_point(predictor, support, plan, k)))
+
 
 def _helper_main(conn, objects: dict, support: str) -> None:
     """The helper: a Predictor of ``objects`` (Predictor's keyword arguments), 'ready', then
-    one reply per (location m, speed m/s, steps) request until end of file or a None request:
-    its SigmaPoints (or the exception), or 'superseded' without computing when a newer
-    request is already waiting."""
+    per ('request', n, location m, speed m/s, steps) message its plan, points and end (see the
+    module), until end of file or a None message; ('stop', n) ends request n early."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # stopped by its parent, like the pipeline child
     predictor = Predictor(**objects)
-    reply = ('ready', None)
-    while True:
-        try:
-            conn.send(reply)
-            request = conn.recv()
-        except (EOFError, OSError, ValueError):
-            return
-        if request is None:
-            return
-        if conn.poll(0):
-            reply = ('superseded', None)   # a newer request is waiting: only its points are wanted
-            continue
-        try:
-            reply = ('ok', sigma_points(predictor, support, *request))
-        except Exception as exc:  # noqa: BLE001 - raised again in the caller's fallback
-            reply = ('error', exc)
+    try:
+        conn.send(('ready', None))
+        message = conn.recv()
+        while message is not None:
+            following = _NOTHING
+            if message[0] == 'request':
+                try:
+                    _serve(conn, predictor, support, message)
+                except _Interrupted as interruption:
+                    following = interruption.message
+                except (EOFError, OSError):
+                    raise
+                except Exception as exc:  # noqa: BLE001 - raised again in the caller's fallback
+                    conn.send(('error', message[1], exc))
+                conn.send(('end', message[1], None))
+            # a stop that arrives after its request ended asks nothing more
+            message = conn.recv() if following is _NOTHING or (following is not None and following[0] == 'stop') \
+                else following
+    except (EOFError, OSError, ValueError):
+        return
 
 
 def start_helper_process(objects: dict, support: str):
@@ -75,8 +118,9 @@ def start_helper_process(objects: dict, support: str):
 
 
 class PredictionHelper:
-    """``prediction_points.sigma_points`` in a helper process, requests served in order, over
-    ``conn`` (from :func:`start_helper_process`).
+    """``prediction_points.sigma_points`` shared with a helper process over ``conn`` (from
+    :func:`start_helper_process`): ``submit`` starts the helper on a request, ``collect``
+    gathers the last request's predictions, making its share of them itself.
 
     process: the helper's Process when it is this process's child (then ``close`` waits for
     it), else None. on_failure(reason) is told once when the helper is given up; ``failed``
@@ -91,7 +135,8 @@ class PredictionHelper:
         self._process = process
         self._ready = False
         self._start_timeout_s = float(start_timeout_s)
-        self._pending = 0   # requests sent whose replies are not read yet
+        self._request = 0    # number of the last request sent
+        self._open = False   # whether that request is not collected yet
 
     @classmethod
     def spawn(cls, objects: dict, support: str, **kwargs) -> 'PredictionHelper':
@@ -134,32 +179,60 @@ class PredictionHelper:
 
     def submit(self, location_m: float, relative_speed_mps: float, steps: Optional[Tuple[float, float]]) -> bool:
         """Start the predictions at (location m, relative speed m/s) with difference ``steps``
-        without waiting for any earlier request (the helper skips one that a newer request
-        supersedes before it starts on it); False when the helper is unavailable (nothing
-        was started)."""
+        without waiting for any earlier request (the helper ends one that a newer request
+        supersedes); False when the helper is unavailable (nothing was started)."""
         if not self.wait_ready():
             return False
         try:
-            self._conn.send((float(location_m), float(relative_speed_mps), steps))
+            self._conn.send(('request', self._request + 1, float(location_m), float(relative_speed_mps), steps))
         except (OSError, ValueError) as exc:
             self._give_up(exc)
             return False
-        self._pending += 1
+        self._request += 1
+        self._open = True
         return True
 
-    def collect(self) -> Optional[SigmaPoints]:
-        """The last submitted request's SigmaPoints (waiting for them; earlier replies are read
-        and dropped); None when nothing is pending, the predictions raised, or the helper is
-        gone (it is then given up)."""
-        status, payload = 'none', None
-        while self._pending and self._conn is not None:
-            self._pending -= 1
-            try:
-                status, payload = self._conn.recv()
-            except (EOFError, OSError, ValueError) as exc:
-                self._give_up(exc)
-                return None
-        return payload if status == 'ok' else None   # the caller predicts again (and meets the error itself)
+    def collect(self, make_point: Optional[PointMaker] = None) -> Optional[SigmaPoints]:
+        """The last submitted request's SigmaPoints; None when nothing is pending, the
+        predictions raised, or the helper is gone (it is then given up). Waits for the
+        helper's plan (the central prediction); with ``make_point`` this caller then makes
+        difference points itself, from the last one down, while the helper makes them from
+        the first, and stops the helper once all are in; without it, waits for them all.
+        Messages of earlier requests are read and dropped."""
+        if not self._open or self._conn is None:
+            return None
+        self._open = False
+        n = self._request
+        plan: Optional[SigmaPlan] = None
+        points: Dict[int, PointValues] = {}
+        ended = False
+        try:
+            while plan is None or len(points) < len(plan.points):
+                if ended:
+                    return None   # the helper ended the request without all of it (it raised)
+                if plan is not None and make_point is not None and not self._conn.poll(0):
+                    k = max(set(range(len(plan.points))) - set(points))
+                    try:
+                        points[k] = make_point(plan, k)
+                    except Exception:  # noqa: BLE001 - the caller predicts again and meets it itself
+                        self._conn.send(('stop', n))
+                        return None
+                    continue
+                message = self._conn.recv()
+                if message[1] != n:
+                    continue
+                if message[0] == 'plan':
+                    plan = message[2]
+                elif message[0] == 'point':
+                    points[message[2]] = message[3]
+                elif message[0] in ('error', 'end'):
+                    ended = True
+            if not ended:
+                self._conn.send(('stop', n))
+        except (EOFError, OSError, ValueError) as exc:
+            self._give_up(exc)
+            return None
+        return assemble(plan, [points[k] for k in range(len(plan.points))])
 
     def close(self) -> None:
         """Stop the helper."""
@@ -173,7 +246,6 @@ class PredictionHelper:
         self.failed = reason
         conn, process = self._conn, self._process
         self._conn = self._process = None
-        self._pending = 0
         if conn is not None:
             conn.close()
         if process is not None:

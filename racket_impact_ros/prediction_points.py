@@ -12,7 +12,7 @@ estimator's consistency refits, and the result does not depend on where they ran
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -93,30 +93,78 @@ def sigma_steps(covariance: np.ndarray) -> Optional[Tuple[float, float]]:
             max(MIN_STEPS[1], 0.5 * float(np.sqrt(max(cov[1, 1], 0.0)))))
 
 
-def sigma_points(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
-                 steps: Optional[Tuple[float, float]]) -> SigmaPoints:
-    """The prediction at (location m, relative speed m/s) and, with ``steps``, at the four
-    difference points around it (location kept ``steps[0]`` inside the racket); the four
-    search their peaks only up to ``peak_horizon_s`` of the central one."""
+@dataclass
+class SigmaPlan:
+    """The central prediction of a SigmaPoints and where its four difference points lie.
+
+    location_m, relative_speed_mps: the estimate (m from the grip end, m/s); centre: the
+    record's prediction there; steps: difference steps (location m, speed m/s) or None (no
+    difference points); points: the four (location m, relative speed m/s) of +x, -x, +v,
+    -v; horizon_s: how far after contact (s) they search their peaks (``peak_horizon_s``).
+    """
+
+    location_m: float
+    relative_speed_mps: float
+    centre: dict
+    steps: Optional[Tuple[float, float]] = None
+    points: Tuple[Tuple[float, float], ...] = ()
+    horizon_s: float = DEFAULT_DURATION_S
+
+
+@dataclass
+class PointValues:
+    """One difference point's SIGMA_KEYS values (None where the prediction lacks one) and
+    its relative speed (m/s)."""
+
+    values: Dict[str, Optional[float]]
+    relative_speed_mps: float
+
+
+def sigma_plan(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
+               steps: Optional[Tuple[float, float]]) -> SigmaPlan:
+    """The prediction at (location m, relative speed m/s) and, with ``steps``, the four
+    difference points around it (location kept ``steps[0]`` inside the racket) with the
+    peak horizon of the central prediction."""
     x, v = float(location_m), float(relative_speed_mps)
     central = prediction_at(predictor, support, x, v, waveforms=True)
     if steps is None:
-        return SigmaPoints(x, v, prediction_record(central))
+        return SigmaPlan(x, v, prediction_record(central))
     dx, dv = steps
     xc = min(max(x, dx), predictor.racket.length_m - dx)
-    horizon = peak_horizon_s(central)
-    points = (prediction_at(predictor, support, xc + dx, v, horizon),
-              prediction_at(predictor, support, xc - dx, v, horizon),
-              prediction_at(predictor, support, xc, v + dv, horizon),
-              prediction_at(predictor, support, xc, max(v - dv, 0.1), horizon))
-    values = {}
+    return SigmaPlan(x, v, prediction_record(central), (dx, dv),
+                     ((xc + dx, v), (xc - dx, v), (xc, v + dv), (xc, max(v - dv, 0.1))), peak_horizon_s(central))
+
+
+def difference_point(predictor: Predictor, support: str, plan: SigmaPlan, k: int) -> PointValues:
+    """The SIGMA_KEYS values of the plan's difference point ``k`` (0..3: +x, -x, +v, -v),
+    peaks searched up to the plan's horizon."""
+    x, v = plan.points[k]
+    prediction = prediction_at(predictor, support, x, v, plan.horizon_s)
+    values: Dict[str, Optional[float]] = {}
     for key in SIGMA_KEYS:
         try:
-            values[key] = tuple(float(p.value(key)) for p in points)
+            values[key] = float(prediction.value(key))
         except (TypeError, AttributeError):
             values[key] = None
-    return SigmaPoints(x, v, prediction_record(central), (dx, dv), values,
+    return PointValues(values, prediction.relative_speed_mps)
+
+
+def assemble(plan: SigmaPlan, points: Sequence[PointValues]) -> SigmaPoints:
+    """SigmaPoints from a plan and its four difference points (in plan order)."""
+    if plan.steps is None:
+        return SigmaPoints(plan.location_m, plan.relative_speed_mps, plan.centre)
+    values = {key: None if any(p.values[key] is None for p in points) else tuple(p.values[key] for p in points)
+              for key in SIGMA_KEYS}
+    return SigmaPoints(plan.location_m, plan.relative_speed_mps, plan.centre, plan.steps, values,
                        points[2].relative_speed_mps - points[3].relative_speed_mps)
+
+
+def sigma_points(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
+                 steps: Optional[Tuple[float, float]]) -> SigmaPoints:
+    """The prediction at (location m, relative speed m/s) and, with ``steps``, at the four
+    difference points around it (``sigma_plan``, ``difference_point``), made in turn."""
+    plan = sigma_plan(predictor, support, location_m, relative_speed_mps, steps)
+    return assemble(plan, [difference_point(predictor, support, plan, k) for k in range(len(plan.points))])
 
 
 def sigma_of(points: SigmaPoints, covariance: np.ndarray) -> Optional[Dict[str, float]]:

@@ -9,8 +9,8 @@ import pytest
 
 from event_helpers import untimed
 from racket_impact_ros.pipeline import ImpactPipeline
-from racket_impact_ros.prediction_helper import PredictionHelper
-from racket_impact_ros.prediction_points import sigma_points, sigma_steps
+from racket_impact_ros.prediction_helper import PredictionHelper, start_helper_process
+from racket_impact_ros.prediction_points import difference_point, sigma_plan, sigma_points, sigma_steps
 
 
 @pytest.fixture(scope='module')
@@ -44,6 +44,72 @@ def test_a_superseded_request_gives_way_to_the_last(helper, pipeline):
     assert helper.collect() == sigma_points(pipeline.predictor, pipeline.support, 0.57, 26.0, (0.006, 0.8))
     assert helper.collect() is None
     assert not helper.failures
+
+
+def test_the_caller_shares_the_difference_points(helper, pipeline):
+    """With the caller making points too (from the last one down), the points are still those
+    made in turn, whoever made which."""
+    made = []
+
+    def make_point(plan, k):
+        made.append(k)
+        return difference_point(pipeline.predictor, pipeline.support, plan, k)
+
+    for x, v, steps in ((0.53, 29.0, (0.005, 0.7)), (0.47, 35.0, (0.008, 1.1))):
+        made.clear()
+        assert helper.submit(x, v, steps)
+        assert helper.collect(make_point) == sigma_points(pipeline.predictor, pipeline.support, x, v, steps)
+        assert len(made) == len(set(made))       # each point made at most once by the caller
+    assert not helper.failures
+
+
+def test_collect_makes_what_the_helper_has_not_sent_and_stops_it(pipeline):
+    """The helper's side played by the test: the plan and point 0 sent, a stale message of an
+    earlier request in the pipe; the caller makes points 3, 2, 1 itself, in that order, drops
+    the stale message and tells the helper to stop."""
+    import multiprocessing
+    ours, theirs = multiprocessing.Pipe(duplex=True)
+    theirs.send(('ready', None))
+    client = PredictionHelper(ours)
+    predictor, support = pipeline.predictor, pipeline.support
+    assert client.submit(0.55, 28.0, (0.006, 0.9))
+    kind, n, x, v, steps = theirs.recv()
+    assert (kind, x, v, steps) == ('request', 0.55, 28.0, (0.006, 0.9))
+    plan = sigma_plan(predictor, support, x, v, steps)
+    theirs.send(('point', n - 1, 0, difference_point(predictor, support, plan, 3)))    # stale: dropped
+    theirs.send(('plan', n, plan))
+    theirs.send(('point', n, 0, difference_point(predictor, support, plan, 0)))
+    made = []
+    points = client.collect(lambda p, k: made.append(k) or difference_point(predictor, support, p, k))
+    assert points == sigma_points(predictor, support, x, v, steps)
+    assert made == [3, 2, 1]
+    assert theirs.poll(5) and theirs.recv() == ('stop', n)
+    assert client.collect() is None            # nothing pending
+
+
+def test_a_newer_request_interrupts_the_helper(pipeline):
+    """Two requests waiting when the helper wakes up: it ends the first before any point of
+    it and serves the second whole."""
+    process, conn = start_helper_process(pipeline.objects, pipeline.support)
+    try:
+        assert conn.poll(60) and conn.recv() == ('ready', None)
+        os.kill(process.pid, signal.SIGSTOP)
+        conn.send(('request', 1, 0.50, 30.0, (0.004, 0.6)))
+        conn.send(('request', 2, 0.57, 26.0, (0.006, 0.8)))
+        os.kill(process.pid, signal.SIGCONT)
+        messages = []
+        while not messages or messages[-1][:2] != ('end', 2):
+            assert conn.poll(60)
+            messages.append(conn.recv())
+        first = [m for m in messages if m[1] == 1]
+        assert [m[0] for m in first] == ['end']
+        second = [m for m in messages if m[1] == 2]
+        assert [m[0] for m in second] == ['plan', 'point', 'point', 'point', 'point', 'end']
+        assert [m[2] for m in second if m[0] == 'point'] == [0, 1, 2, 3]
+    finally:
+        conn.send(None)
+        process.join(10)
+    assert process.exitcode == 0
 
 
 def test_the_solution_is_announced_before_a_runner_up_is_refitted(pipeline, monkeypatch):
@@ -97,7 +163,7 @@ def test_the_stage_hands_the_solution_over_before_the_consistency_refits(pipelin
             order.append('submit')
             return True
 
-        def collect(self):
+        def collect(self, make_point=None):
             order.append('collect')
             return sigma_points(pipeline.predictor, pipeline.support, *calls[-1])
 
