@@ -62,3 +62,21 @@ def test_corpus_onsets_at_20khz_within_target(bag_name):
     for record in truth:
         error_ms = np.min(np.abs(onsets - record['impact_time_ns'])) * 1e-6
         assert error_ms < 0.2, (record['location_from_grip_end_m'], error_ms)
+
+
+def _noisy_steep_rise(sigma: float, rng: np.random.Generator):
+    """Samples (ns, m/s^2): baseline with white noise ``sigma`` and a steep rise from t = 0
+    (3000 m/s^2 per ms)."""
+    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
+    z = 2.0 + rng.normal(0.0, sigma, t.size) + 3000.0 * np.clip(t / 1e-3, 0.0, 1.0)
+    return np.round(t * 1e9).astype(np.int64), z
+
+
+def test_noise_alone_does_not_make_an_early_departure():
+    """1000 baselines with the noisy sensor set's noise (4.5 m/s^2) ahead of a rise at
+    t = 0: no onset more than 0.1 ms early (the departure test at its 6 sigma; at 3 sigma 9 in 1000 came
+    0.7-2 ms early: the sigma from 80 baseline samples is itself uncertain)."""
+    rng = np.random.default_rng(12)
+    onsets = np.array([pick_onset(*_noisy_steep_rise(4.5, rng), int(0.3e-3 * 1e9), FS_HZ).onset_ns
+                       for _ in range(1000)])
+    assert np.count_nonzero(onsets < -0.1e6) == 0, np.sort(onsets)[:5]
