@@ -20,8 +20,10 @@ def lookup(record: Any, path: Iterable[str]) -> Any:
 
 def _key(key: Any) -> str:
     """A dict key as JSON writes it (true / false / null for booleans and None, str otherwise)."""
-    if key is None or isinstance(key, (bool, np.bool_)):
-        return json.dumps(None if key is None else bool(key))
+    if key is None:
+        return 'null'
+    if isinstance(key, (bool, np.bool_)):
+        return 'true' if key else 'false'
     return str(key)
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+from collections import deque
 from typing import Callable, Dict, Optional, Tuple
 
 from racket_impact_ros.model.predictor import Predictor
@@ -46,31 +47,24 @@ CLOSE_TIMEOUT_S = 5.0
 PointMaker = Callable[[SigmaPlan, int], PointValues]
 
 
-#: No message interrupted the request.
-_NOTHING = object()
-
-
-class _Interrupted(Exception):
-    """A message came in while the helper worked on a request: it ends that request."""
-
-    def __init__(self, message):
-        super().__init__('interrupted')
-        self.message = message
-
-
-def _serve(conn, predictor: Predictor, support: str, request) -> None:
-    """Send one request's plan and points, looking at the pipe before each prediction."""
+def _serve(conn, predictor: Predictor, support: str, request, inbox: deque) -> None:
+    """Send one request's plan and points; before each prediction a message waiting on the
+    pipe (a newer request, a stop) ends the request and is kept in ``inbox``."""
     _, n, location_m, speed_mps, steps = request
 
-    def check() -> None:
+    def interrupted() -> bool:
         if conn.poll(0):
-            raise _Interrupted(conn.recv())
+            inbox.append(conn.recv())
+            return True
+        return False
 
-    check()
+    if interrupted():
+        return
     plan = sigma_plan(predictor, support, location_m, speed_mps, steps)
     conn.send(('plan', n, plan))
     for k in range(len(plan.points)):
-        check()
+        if interrupted():
+            return
         conn.send(('point', n, k, difference_point(predictor, support, plan, k)))
 
 
@@ -80,24 +74,22 @@ def _helper_main(conn, objects: dict, support: str) -> None:
     module), until end of file or a None message; ('stop', n) ends request n early."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # stopped by its parent, like the pipeline child
     predictor = Predictor(**objects)
+    inbox: deque = deque()
     try:
         conn.send(('ready', None))
-        message = conn.recv()
-        while message is not None:
-            following = _NOTHING
-            if message[0] == 'request':
-                try:
-                    _serve(conn, predictor, support, message)
-                except _Interrupted as interruption:
-                    following = interruption.message
-                except (EOFError, OSError):
-                    raise
-                except Exception as exc:  # noqa: BLE001 - raised again in the caller's fallback
-                    conn.send(('error', message[1], exc))
-                conn.send(('end', message[1], None))
-            # a stop that arrives after its request ended asks nothing more
-            message = conn.recv() if following is _NOTHING or (following is not None and following[0] == 'stop') \
-                else following
+        while True:
+            message = inbox.popleft() if inbox else conn.recv()
+            if message is None:
+                return
+            if message[0] != 'request':
+                continue   # a stop that came after its request ended
+            try:
+                _serve(conn, predictor, support, message, inbox)
+            except (EOFError, OSError):
+                raise
+            except Exception as exc:  # noqa: BLE001 - raised again in the caller's fallback
+                conn.send(('error', message[1], exc))
+            conn.send(('end', message[1], None))
     except (EOFError, OSError, ValueError):
         return
 

@@ -25,8 +25,8 @@ def grid_moments(table: np.ndarray, ct: np.ndarray, cct: np.ndarray, t: np.ndarr
     m(t) = sum_r c[v, g, r] B_v,r(alpha (t - s)), B the time basis (per unit speed)
     linear between the table's steps (``table``: (nt, nv, 2R), per step and speed node the
     basis at the step and its forward difference; times outside the table extrapolate
-    from the first or last step). With the baseline basis q (N, nb, orthonormal) projected out of the model and
-    the data y (N,), already projected, the amplitude that minimises |y - a m|^2 is
+    from the first or last step). With the baseline basis q (N, nb, orthonormal)
+    projected out of the model and the data y (N,), already projected, the amplitude that minimises |y - a m|^2 is
     num / den with num = <m, y> and den = |m - q q^T m|^2; ``w`` (1/sigma^2) weights
     the sensor. ct: (nv, R, ng) the coefficients c transposed; cct: (nv, R (R + 1) / 2,
     ng) the products c_r c_r' for r <= r' (row-major upper triangle), the off-diagonal
@@ -95,6 +95,7 @@ def grid_moments(table: np.ndarray, ct: np.ndarray, cct: np.ndarray, t: np.ndarr
                 for g in range(ng):
                     num[v, ia, js, g] += w * sn_g[g]
                     den[v, ia, js, g] += w * sd_g[g]
+
 
 def packed_outer(c: np.ndarray) -> np.ndarray:
     """(..., R) coefficients -> (..., R (R + 1) / 2) products c_r c_r' for r <= r' (row-major
