@@ -17,7 +17,9 @@ the threshold (SNR dependent).  The picker instead fits the kink:
    tau at 1/8 sample, refined by a parabola: sub-sample onset; the uncertainty
    is the half-width of the tau interval whose SSE is within one residual
    variance of the minimum. tau is bounded above by the first persistent
-   departure from the local baseline (or, without one, by the first sample
+   departure from the local baseline (a run of 0.1 ms beyond a threshold set for
+   ``depart_false_rate`` false departures per impact, see ``run_threshold``;
+   or, without one, by the first sample
    above the 10 % threshold): a dispersive bending-wave front reaches the
    handle as a small wiggle 0.1-0.3 ms before the main rise, and a fit over
    the whole first lobe would otherwise settle on the main rise. When the
@@ -43,6 +45,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 from scipy import signal as sps
+
+from racket_impact_ros.signal.run_threshold import departure_sigma
+from racket_impact_ros.signal.window_math import autocorr_time
 
 
 #: Methods whose onset is the first arrival of the response (a handle sensor's then lags
@@ -72,7 +77,7 @@ def _fill_nonfinite(z: np.ndarray) -> np.ndarray:
 def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, *,
                band_low_hz: float = 60.0, fit_fraction: float = 0.3, search_s: float = 0.006,
                lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 5000.0,
-               contact_time_s: float = 0.0045, depart_sigma: float = 6.0, depart_fraction: float = 0.001,
+               contact_time_s: float = 0.0045, depart_false_rate: float = 1e-4, depart_fraction: float = 0.001,
                baseline_s: float = 0.004, precursor_s: float = 0.0025, powers: Sequence[float] = (1.0, 2.0, 3.0)) -> Optional[OnsetEstimate]:
     """Estimate the contact start from raw shock-axis samples around a trigger.
 
@@ -93,8 +98,9 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     if np.count_nonzero(pre) >= 8:
         h0 = hp[pre][-max(8, int(0.01 * fs)):]
         sigma = 1.4826 * float(np.median(np.abs(h0 - np.median(h0))))
+        corr = autocorr_time(np.ascontiguousarray(h0))
     else:
-        sigma = 0.0
+        sigma, corr = 0.0, 1.0
     sel = np.flatnonzero((u >= -search_s) & (u <= lookahead_s))
     if sel.shape[0] < 2:
         return None
@@ -123,10 +129,18 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         r = z - np.polyval(cb, u)
         res = r[b0:b1]
         sig_b = 1.4826 * float(np.median(np.abs(res - np.median(res))))
-        thr_d = max(depart_sigma * sig_b, depart_fraction * abs(pk), 1e-9)
-        # first sample from which the residual stays beyond thr_d for m samples
+        # first sample from which the residual stays beyond the threshold for m samples;
+        # the threshold holds the false departures per impact at depart_false_rate for
+        # the baseline's sigma estimate and the line's extrapolation (run_threshold)
         m = max(2, int(round(1e-4 * fs)))
-        act = np.abs(r[b1:jc + 2]) > thr_d
+        us = u[b1:jc + 2]
+        k_d = departure_sigma(us.shape[0], m, b1 - b0, depart_false_rate, corr)
+        ub = u[b0:b1]
+        lev = 1.0 / ub.shape[0] + (us - ub.mean()) ** 2 / float(np.sum((ub - ub.mean()) ** 2))
+        floor = max(depart_fraction * abs(pk), 1e-9)
+        thr_scan = np.maximum(k_d * sig_b * np.sqrt(1.0 + lev), floor)
+        thr_d = max(k_d * sig_b, floor)
+        act = np.abs(r[b1:jc + 2]) > thr_scan
         if act.shape[0] >= m:
             run = np.convolve(act.astype(np.int32), np.ones(m, np.int32), 'valid') == m
             ds = np.flatnonzero(run)

@@ -74,8 +74,9 @@ def _noisy_steep_rise(sigma: float, rng: np.random.Generator):
 
 def test_noise_alone_does_not_make_an_early_departure():
     """1000 baselines with the noisy sensor set's noise (4.5 m/s^2) ahead of a rise at
-    t = 0: no onset more than 0.1 ms early (the departure test at its 6 sigma; at 3 sigma 9 in 1000 came
-    0.7-2 ms early: the sigma from 80 baseline samples is itself uncertain)."""
+    t = 0: no onset more than 0.1 ms early (the departure threshold is set for 1e-4 false departures per
+    impact; a fixed 3 sigma let 9 in 1000 come 0.7-2 ms early: the sigma from 80 baseline samples is
+    itself uncertain)."""
     rng = np.random.default_rng(12)
     onsets = np.array([pick_onset(*_noisy_steep_rise(4.5, rng), int(0.3e-3 * 1e9), FS_HZ).onset_ns
                        for _ in range(1000)])
