@@ -9,6 +9,9 @@ Sources (each reported separately):
   half-sine and Hertz-like contact forces;
 - a synthetic swing-only session (the simulator has no zero-contact strokes):
   swings every 1.3 s without contact, for the false-impact rate.
+- with ``--noise-budget``: the ``noisy`` preset's strokes recorded with its grip
+  noise density scaled by 1, 1/4 and 1/25 (the lab sensor's), the rest of
+  that sensor set kept (12 bit, 50 g, 8 kHz, jitter, dropouts).
 
 A detection matches a stroke when its onset is within 5 ms of the truth
 ``impact_time_ns`` (contact start); each stroke and each detection is used once.
@@ -21,7 +24,7 @@ back by the bending-wave front's travel from the face centre
 (``racket_impact_ros.model.bending_wave``); the synthetic sessions are modal
 responses that start everywhere at contact, so they are run without it.
 
-Usage: python bench/detection_eval.py [--seeds 3] [--swing-seconds 1000] [--quick]
+Usage: python bench/detection_eval.py [--seeds 3] [--swing-seconds 1000] [--quick] [--noise-budget]
 """
 from __future__ import annotations
 
@@ -133,6 +136,28 @@ def eval_sim(presets, seeds, cfg) -> List[Tally]:
     return out
 
 
+def eval_noise_budget(seeds, cfg, scales=(1.0, 0.25, 0.04)) -> List[Tally]:
+    """The ``noisy`` preset's strokes with its grip noise density scaled (1, 1/4, 1/25 = the
+    lab sensor's), every other sensor property kept: how much of its onset error the noise makes."""
+    from racket_impact_ros.sim import SessionPlan, simulate_session
+    from racket_impact_ros.sim.parameters import load_sim_parameters
+    noisy = load_sim_parameters().sensor_set('noisy')
+    out = []
+    for scale in scales:
+        grip = dataclasses.replace(noisy.grip, noise_density_mps2_per_rthz=noisy.grip.noise_density_mps2_per_rthz * scale)
+        sensors = dataclasses.replace(noisy, grip=grip)
+        tal = Tally(f'sim:noisy, grip noise x {scale:g}')
+        for seed in seeds:
+            sess = simulate_session(SessionPlan.from_preset('noisy', seed=seed, sensor_set=sensors))
+            truth = np.array([int(r['impact_time_ns']) for r in sess.truth], np.int64)
+            t = sess.streams['grip'].times_ns
+            t0 = time.process_time()
+            dets = detect_offline(sess.streams, cfg)
+            tal.add(dets, truth, (t[-1] - t[0]) * 1e-9, time.process_time() - t0)
+        out.append(tal)
+    return out
+
+
 def eval_bags(cfg) -> List[Tally]:
     out = []
     bags = sorted(p for p in (ROOT / 'bags').glob('*') if p.is_dir())
@@ -207,6 +232,8 @@ def main() -> int:
     ap.add_argument('--seeds', type=int, default=3)
     ap.add_argument('--swing-seconds', type=float, default=1000.0)
     ap.add_argument('--quick', action='store_true', help='1 seed, 250 s swing-only, no synthetic sweep')
+    ap.add_argument('--noise-budget', action='store_true',
+                    help='also the noisy preset with its grip noise scaled by 1, 1/4 and 1/25 (the lab sensor)')
     args = ap.parse_args()
     seeds = list(range(1, 2 if args.quick else args.seeds + 1))
     cfg = DetectorConfig()
@@ -214,6 +241,8 @@ def main() -> int:
     racket_cfg = dataclasses.replace(cfg, primary_wave=grip_wave_travel(objects['racket'], objects['layout']))
     tallies: List[Tally] = []
     tallies += eval_sim(('default_lab', 'noisy', 'consumer_imu'), seeds, racket_cfg)
+    if args.noise_budget:
+        tallies += eval_noise_budget(seeds, racket_cfg)
     tallies += eval_bags(racket_cfg)
     if not args.quick:
         tallies += eval_synthetic(seeds, cfg)
