@@ -46,8 +46,7 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy import signal as sps
 
-from racket_impact_ros.signal.run_threshold import departure_sigma
-from racket_impact_ros.signal.window_math import autocorr_time
+from racket_impact_ros.signal.run_threshold import correlation_time, departure_sigma
 
 
 #: Methods whose onset is the first arrival of the response (a handle sensor's then lags
@@ -98,7 +97,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     if np.count_nonzero(pre) >= 8:
         h0 = hp[pre][-max(8, int(0.01 * fs)):]
         sigma = 1.4826 * float(np.median(np.abs(h0 - np.median(h0))))
-        corr = autocorr_time(np.ascontiguousarray(h0))
+        corr = correlation_time(h0)
     else:
         sigma, corr = 0.0, 1.0
     sel = np.flatnonzero((u >= -search_s) & (u <= lookahead_s))

@@ -37,6 +37,24 @@ MAD_DOF_PER_SAMPLE = 0.37
 _S_NODES = 801
 
 
+def correlation_time(x: np.ndarray) -> float:
+    """Integrated autocorrelation time of ``x`` in samples: 1 + 2 * the sum of the
+    autocorrelations up to the first non-positive lag, over lags below n / 2, at most
+    n / 4 (the definition of ``window_math.autocorr_time``, here in numpy, so that
+    detection does not load the estimator's compiled kernels)."""
+    n = x.shape[0]
+    if n < 8:
+        return 1.0
+    d = x - x.mean()
+    var = float(d @ d)
+    if var <= 0:
+        return 1.0
+    acf = np.correlate(d, d, 'full')[n:n + n // 2 - 1] / var    # lags 1 .. n // 2 - 1
+    stop = np.flatnonzero(acf <= 0)
+    total = 1.0 + 2.0 * float(np.sum(acf[:stop[0] if stop.shape[0] else acf.shape[0]]))
+    return min(max(total, 1.0), n / 4.0)
+
+
 def departure_sigma(n_scan: int, run: int, n_baseline: int, false_rate: float, corr_time: float = 1.0) -> float:
     """Threshold k (in units of the estimated sigma) for ``false_rate`` false runs per scan.
 

@@ -71,3 +71,19 @@ def test_correlated_noise_does_not_raise_the_rate():
     assert 2.5 < tau < 6.0, tau
     assert rate <= 0.01, (tau, rate)
     assert white > 5 * 0.01, (white, rate)
+
+
+def test_correlation_time_matches_the_estimators_kernel_and_the_ar1_closed_form():
+    """The numpy correlation time (detection) equals the compiled one of the estimator on the
+    same data, and on long AR(1) noise approaches (1 + phi) / (1 - phi)."""
+    from racket_impact_ros.signal.run_threshold import correlation_time
+    rng = np.random.default_rng(10)
+    for n in (8, 40, 201):
+        x = rng.normal(size=n).cumsum() * 0.1 + rng.normal(size=n)
+        assert correlation_time(x) == pytest.approx(autocorr_time(x), rel=1e-12)
+    phi, e = 0.5, rng.normal(size=20_000)
+    ar = np.empty_like(e)
+    ar[0] = e[0]
+    for j in range(1, e.size):
+        ar[j] = phi * ar[j - 1] + e[j]
+    assert correlation_time(ar) == pytest.approx((1 + phi) / (1 - phi), rel=0.1)
