@@ -4,7 +4,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 PY := $(VENV)/bin/python
 
-.PHONY: setup run test bench clean
+.PHONY: setup system-deps run test bench clean
 
 setup: $(STAMP)
 
@@ -19,7 +19,15 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 run: setup
 	$(VENV)/bin/racket-impact live --strokes 24 --rate-factor 2 --out sessions/latest
 
-test: setup
+# the two-host reliability tests need network namespaces, veth and iptables: as root,
+# install what is missing (Debian); otherwise those tests say why they skip
+system-deps:
+	@if [ "$$(id -u)" = "0" ] && { ! command -v iptables >/dev/null 2>&1 || ! command -v ip >/dev/null 2>&1; }; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iptables iproute2 >/dev/null) \
+	    || echo "note: iptables/iproute2 not installed; the two-host tests will skip"; \
+	fi
+
+test: setup system-deps
 	$(PY) -m pytest -q test
 
 bench: setup
