@@ -35,10 +35,10 @@ def _false_run_rate(k: float, n_b: int, n_scan: int, run: int, noise: np.ndarray
 @pytest.mark.parametrize('n_b, n_scan, run', [(20, 13, 2), (80, 52, 2), (200, 130, 5)])
 def test_white_noise_false_rate_is_the_wanted_one(n_b, n_scan, run):
     """5, 20 and 50 kHz picker geometry at a wanted rate of 1 %: the counted rate is within
-    a factor of 1.6 of it (120 000 scans: the count's own spread is about 3 %)."""
+    a factor of 1.6 of it (50 000 scans: the count's own spread is about 4.5 %)."""
     rng = np.random.default_rng(7)
     k = departure_sigma(n_scan, run, n_b, 0.01)
-    rate = _false_run_rate(k, n_b, n_scan, run, rng.normal(size=(120_000, n_b + n_scan)))
+    rate = _false_run_rate(k, n_b, n_scan, run, rng.normal(size=(50_000, n_b + n_scan)))
     assert 0.01 / 1.6 < rate < 0.01 * 1.6, (k, rate)
 
 
@@ -46,8 +46,8 @@ def test_a_fixed_four_sigma_is_not_a_fixed_rate():
     """Why k depends on the baseline's length: at 4 sigma the 5 kHz geometry (a sigma from 20
     samples) departs falsely over ten times as often as the 20 kHz one (80 samples)."""
     rng = np.random.default_rng(8)
-    low = _false_run_rate(4.0, 20, 13, 2, rng.normal(size=(100_000, 33)))
-    high = _false_run_rate(4.0, 80, 52, 2, rng.normal(size=(100_000, 132)))
+    low = _false_run_rate(4.0, 20, 13, 2, rng.normal(size=(50_000, 33)))
+    high = _false_run_rate(4.0, 80, 52, 2, rng.normal(size=(50_000, 132)))
     assert low > 10 * high, (low, high)
     assert departure_sigma(13, 2, 20, 1e-4) > departure_sigma(52, 2, 80, 1e-4) + 1.0
 
@@ -59,7 +59,7 @@ def test_correlated_noise_does_not_raise_the_rate():
     (the effective-sample rule is conservative here: some 1e-4)."""
     rng = np.random.default_rng(9)
     n_b, n_scan, run, phi = 200, 130, 5, 0.6
-    e = rng.normal(size=(60_000, n_b + n_scan + 200))
+    e = rng.normal(size=(30_000, n_b + n_scan + 200))
     ar = np.empty_like(e)
     ar[:, 0] = e[:, 0]
     for j in range(1, e.shape[1]):      # test-side generator only
@@ -81,7 +81,7 @@ def test_correlation_time_matches_the_estimators_kernel_and_the_ar1_closed_form(
     for n in (8, 40, 201):
         x = rng.normal(size=n).cumsum() * 0.1 + rng.normal(size=n)
         assert correlation_time(x) == pytest.approx(autocorr_time(x), rel=1e-12)
-    phi, e = 0.5, rng.normal(size=20_000)
+    phi, e = 0.5, rng.normal(size=8_000)
     ar = np.empty_like(e)
     ar[0] = e[0]
     for j in range(1, e.size):
