@@ -102,6 +102,16 @@ HEADER = (f'{"source":34s} {"truth":>5s} {"recall%":>7s} {"FP":>4s} {"seconds":>
           f'{"mean ms":>8s} {"rms ms":>7s} {"p95 ms":>7s} {"max ms":>7s} {"RTF":>6s}')
 
 
+def tally_session(tal: Tally, sess, cfg, labels=None) -> Tuple[List[ImpactWindow], np.ndarray]:
+    """Detect on a simulated session and add it to ``tal``: (detections, truth onsets ns)."""
+    truth = np.array([int(r['impact_time_ns']) for r in sess.truth], np.int64)
+    t = sess.streams['grip'].times_ns
+    t0 = time.process_time()
+    dets = detect_offline(sess.streams, cfg)
+    tal.add(dets, truth, (t[-1] - t[0]) * 1e-9, time.process_time() - t0, labels)
+    return dets, truth
+
+
 def eval_sim(presets, seeds, cfg) -> List[Tally]:
     try:
         from racket_impact_ros.sim import SessionPlan, simulate_session
@@ -114,15 +124,9 @@ def eval_sim(presets, seeds, cfg) -> List[Tally]:
         tal_frame = Tally(f'sim:{preset} (frame hits only)')
         for seed in seeds:
             sess = simulate_session(SessionPlan.from_preset(preset, seed=seed))
-            truth = np.array([int(r['impact_time_ns']) for r in sess.truth], np.int64)
-            t = sess.streams['grip'].times_ns
-            dur = (t[-1] - t[0]) * 1e-9
-            t0 = time.process_time()
-            dets = detect_offline(sess.streams, cfg)
-            cpu = time.process_time() - t0
             labels = [f'seed {seed} stroke {r["stroke_index"]} frame={r["frame_hit"]} '
                       f'grip peak={r["peak_accel_mps2"]["grip"]:.0f}' for r in sess.truth]
-            tal.add(dets, truth, dur, cpu, labels)
+            dets, truth = tally_session(tal, sess, cfg, labels)
             fr = np.array([bool(r['frame_hit']) for r in sess.truth])
             if fr.any():
                 e, _, ok = match(dets, truth)
@@ -148,12 +152,7 @@ def eval_noise_budget(seeds, cfg, scales=(1.0, 0.25, 0.04)) -> List[Tally]:
         sensors = dataclasses.replace(noisy, grip=grip)
         tal = Tally(f'sim:noisy, grip noise x {scale:g}')
         for seed in seeds:
-            sess = simulate_session(SessionPlan.from_preset('noisy', seed=seed, sensor_set=sensors))
-            truth = np.array([int(r['impact_time_ns']) for r in sess.truth], np.int64)
-            t = sess.streams['grip'].times_ns
-            t0 = time.process_time()
-            dets = detect_offline(sess.streams, cfg)
-            tal.add(dets, truth, (t[-1] - t[0]) * 1e-9, time.process_time() - t0)
+            tally_session(tal, simulate_session(SessionPlan.from_preset('noisy', seed=seed, sensor_set=sensors)), cfg)
         out.append(tal)
     return out
 

@@ -97,9 +97,8 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     if np.count_nonzero(pre) >= 8:
         h0 = hp[pre][-max(8, int(0.01 * fs)):]
         sigma = 1.4826 * float(np.median(np.abs(h0 - np.median(h0))))
-        corr = correlation_time(h0)
     else:
-        sigma, corr = 0.0, 1.0
+        h0, sigma = None, 0.0
     sel = np.flatnonzero((u >= -search_s) & (u <= lookahead_s))
     if sel.shape[0] < 2:
         return None
@@ -133,9 +132,10 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         # the baseline's sigma estimate and the line's extrapolation (run_threshold)
         m = max(2, int(round(1e-4 * fs)))
         us = u[b1:jc + 2]
+        corr = correlation_time(h0) if h0 is not None else 1.0
         k_d = departure_sigma(us.shape[0], m, b1 - b0, depart_false_rate, corr)
-        ub = u[b0:b1]
-        lev = 1.0 / ub.shape[0] + (us - ub.mean()) ** 2 / float(np.sum((ub - ub.mean()) ** 2))
+        ub_mean = u[b0:b1].mean()
+        lev = 1.0 / (b1 - b0) + (us - ub_mean) ** 2 / float(np.sum((u[b0:b1] - ub_mean) ** 2))
         floor = max(depart_fraction * abs(pk), 1e-9)
         thr_scan = np.maximum(k_d * sig_b * np.sqrt(1.0 + lev), floor)
         thr_d = max(k_d * sig_b, floor)

@@ -29,10 +29,13 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from scipy import special, stats
+from scipy import optimize, special, stats
 
 #: MAD-sigma degrees of freedom per sample (chi approximation, 1 / (2 * 1.36)).
 MAD_DOF_PER_SAMPLE = 0.37
+
+#: bracket of the threshold k (sigmas): log_rate falls monotonically over it
+K_MIN, K_MAX = 1.0, 60.0
 
 _S_NODES = 801
 
@@ -84,12 +87,7 @@ def _departure_sigma(n_scan: float, run: float, n_fit: float, false_rate: float)
         p = special.erfc(k * s / np.sqrt(2.0)) ** run          # 2 Phi(-k s) = erfc(k s / sqrt 2)
         return float(np.log(n_scan * (w @ p) + 1e-300))
 
-    lo, hi = 1.0, 60.0
     target = np.log(false_rate)
-    for _ in range(40):                     # bisection on a monotone function of k
-        mid = 0.5 * (lo + hi)
-        if log_rate(mid) > target:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    if log_rate(K_MIN) <= target:           # even k = K_MIN is rare enough
+        return K_MIN
+    return float(optimize.brentq(lambda k: log_rate(k) - target, K_MIN, K_MAX, xtol=1e-10))
