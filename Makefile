@@ -27,8 +27,12 @@ system-deps:
 	    || echo "note: iptables/iproute2 not installed; the two-host tests will skip"; \
 	fi
 
+# two pytest-xdist workers (most tests wait on node processes; test/domains.py keeps the
+# workers' ROS domains apart); TEST_JOBS=0 runs the suite in this process, without xdist
+TEST_JOBS ?= 2
+
 test: setup system-deps
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadscope test
 
 bench: setup
 	$(PY) bench/run_all.py

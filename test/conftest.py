@@ -2,16 +2,22 @@
 
 Every test gets a ROS_DOMAIN_ID of its own (a random base per run, then one
 more per test), so parallel runs do not hear each other and a node left
-behind by a failed test cannot talk to the nodes of the next one.
+behind by a failed test cannot talk to the nodes of the next one.  Under
+pytest-xdist (``make test`` runs two workers) the workers share the run's base
+(the controller puts it in the environment they inherit) and take interleaved
+domains (``domains.worker_domains``), so two tests running at once never share one.
 """
-import itertools
 import os
 import random
 
 import pytest
 
-_BASE = int(os.environ.get('RACKET_IMPACT_TEST_DOMAIN', random.SystemRandom().randint(0, 99)))
-_COUNTER = itertools.count()
+from domains import worker_domains
+
+os.environ.setdefault('RACKET_IMPACT_TEST_DOMAIN', str(random.SystemRandom().randint(0, 99)))
+_BASE = int(os.environ['RACKET_IMPACT_TEST_DOMAIN'])
+_DOMAINS = worker_domains(_BASE, int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:]),
+                          int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
 
 
 def pytest_configure(config):
@@ -26,6 +32,6 @@ def pytest_configure(config):
 @pytest.fixture(autouse=True)
 def ros_domain(monkeypatch):
     """This test's own ROS_DOMAIN_ID (int, 1..200), inherited by the nodes it starts."""
-    domain = (_BASE + next(_COUNTER)) % 200 + 1
+    domain = next(_DOMAINS)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     return domain
