@@ -10,7 +10,7 @@ Sources (each reported separately):
 - a synthetic swing-only session (the simulator has no zero-contact strokes):
   swings every 1.3 s without contact, for the false-impact rate.
 - with ``--noise-budget``: the ``noisy`` preset's strokes recorded with its grip
-  noise density scaled by 1, 1/4 and 1/25 (the lab sensor's), the rest of
+  noise density scaled by 1, 1/2, 1/4 and 1/25 (the lab sensor's), the rest of
   that sensor set kept (12 bit, 50 g, 8 kHz, jitter, dropouts).
 
 A detection matches a stroke when its onset is within 5 ms of the truth
@@ -140,8 +140,8 @@ def eval_sim(presets, seeds, cfg) -> List[Tally]:
     return out
 
 
-def eval_noise_budget(seeds, cfg, scales=(1.0, 0.25, 0.04)) -> List[Tally]:
-    """The ``noisy`` preset's strokes with its grip noise density scaled (1, 1/4, 1/25 = the
+def eval_noise_budget(seeds, cfg, scales=(1.0, 0.5, 0.25, 0.04)) -> List[Tally]:
+    """The ``noisy`` preset's strokes with its grip noise density scaled (1, 1/2, 1/4, 1/25 = the
     lab sensor's), every other sensor property kept: how much of its onset error the noise makes."""
     from racket_impact_ros.sim import SessionPlan, simulate_session
     from racket_impact_ros.sim.parameters import load_sim_parameters
@@ -232,7 +232,7 @@ def main() -> int:
     ap.add_argument('--swing-seconds', type=float, default=1000.0)
     ap.add_argument('--quick', action='store_true', help='1 seed, 250 s swing-only, no synthetic sweep')
     ap.add_argument('--noise-budget', action='store_true',
-                    help='also the noisy preset with its grip noise scaled by 1, 1/4 and 1/25 (the lab sensor)')
+                    help='also the noisy preset with its grip noise scaled by 1, 1/2, 1/4 and 1/25 (the lab sensor)')
     args = ap.parse_args()
     seeds = list(range(1, 2 if args.quick else args.seeds + 1))
     cfg = DetectorConfig()
