@@ -35,6 +35,22 @@ _STOP = object()   # queue item: process what is left without waiting, then end
 PREPARED_LIMIT = 64
 
 
+def truth_expected(use_truth: bool, truth_publishers: int, since_first_input_s: Optional[float],
+                   settle_s: float) -> bool:
+    """Whether windows should be held for their truth records (``WindowWorker.expect_truth``).
+
+    True when truth is used and a truth publisher is known, and also while the input
+    is younger than ``settle_s`` (s; None: no input yet): a stream's sensor data can
+    reach the node before discovery lists the same stream's truth publisher, so the
+    first impacts of a replay on a busy machine would otherwise go out without
+    their truth. Without any truth publisher, an impact in that first interval
+    waits at most the worker's truth_wait_s.
+    """
+    if not use_truth:
+        return False
+    return truth_publishers > 0 or since_first_input_s is None or since_first_input_s < settle_s
+
+
 class WindowWorker:
     """One thread that turns detected windows into published results.
 

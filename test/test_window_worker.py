@@ -4,7 +4,7 @@ import threading
 import time
 from types import SimpleNamespace
 
-from racket_impact_ros.window_worker import WindowWorker
+from racket_impact_ros.window_worker import WindowWorker, truth_expected
 
 TRUTH = {'impact_time_ns': 0, 'location_from_grip_end_m': 0.55, 'relative_speed_mps': 30.0,
          'ball_speed_in_mps': 20.0, 'racket_speed_mps': 10.0}
@@ -83,6 +83,16 @@ def test_truth_wait_runs_out_and_without_truth_publisher_nothing_waits():
     patient.submit([window(10**10)])
     assert wait_until(lambda: len(rec.published) == 2, timeout=20.0)
     patient.close()
+
+
+def test_truth_expected_while_the_input_is_young_or_a_truth_publisher_is_known():
+    # a replay's sensor data can arrive before discovery lists its truth publisher
+    assert truth_expected(True, 0, None, 2.0)            # no input yet
+    assert truth_expected(True, 0, 0.3, 2.0)             # the stream just began
+    assert not truth_expected(True, 0, 2.5, 2.0)         # settled, and no truth publisher
+    assert truth_expected(True, 1, 100.0, 2.0)
+    assert not truth_expected(False, 1, 0.3, 2.0)        # use_truth off
+    assert not truth_expected(True, 0, 0.0, 0.0)         # truth_wait_s 0: never hold
 
 
 def test_a_failing_window_is_counted_and_the_next_is_still_published():

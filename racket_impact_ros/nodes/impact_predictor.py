@@ -25,7 +25,7 @@ from racket_impact_ros.nodes.common import (WAVEFORM_DEPTH, ParameterChoices, de
 from racket_impact_ros.pipeline import MIN_FIDELITY_RATE_HZ, ImpactResult, PresetNames
 from racket_impact_ros.pipeline_process import PipelineProcess, PipelineRecipe
 from racket_impact_ros.signal.detect import DetectorConfig
-from racket_impact_ros.window_worker import WindowWorker
+from racket_impact_ros.window_worker import WindowWorker, truth_expected
 from racket_impact_ros.streams import (DIAGNOSTICS_TOPIC, ENCODINGS, EVENTS_TOPIC, SENSOR_TOPICS, SENSORS,
                                        TRUTH_TOPIC, waveform_topic)
 
@@ -97,11 +97,13 @@ class ImpactPredictor(Node):
                                                       lambda raw, s=sensor: self._on_sensor(s, raw), qos, raw=True))
         self.truth_topic = d('truth_topic', TRUTH_TOPIC, 'Ground truth topic.', read_only=True)
         truth_wait_s = d('truth_wait_s', 2.0, 'Longest hold of an impact for its ground truth when a truth '
-                         'publisher exists (s).', lo=0.0, hi=10.0, read_only=True)
+                         'publisher exists, or in the first truth_wait_s of input (s).', lo=0.0, hi=10.0, read_only=True)
         self.use_truth = use_truth
         # detection runs in the callbacks; the inverse fit and prediction in the worker's thread
         self.worker = WindowWorker(stages.process, self._publish, truth_wait_s, on_error=self._on_process_error,
                                    prepare=stages.estimate_window)
+        self.first_input: Optional[float] = None    # monotonic time (s) of the first sensor message
+        self.worker.expect_truth = truth_expected(use_truth, 0, None, truth_wait_s)
         if use_truth:
             self.create_subscription(String, self.truth_topic, self._on_truth, qos_from(True, 1000), raw=True)
         self.events_pub = self.create_publisher(String, d('events_topic', EVENTS_TOPIC, 'Event records (JSON).',
@@ -135,6 +137,8 @@ class ImpactPredictor(Node):
             self.last_error[sensor] = str(exc)
             return
         self.last_input = time.monotonic()
+        if self.first_input is None:
+            self.first_input = self.last_input
         self.pending_input = True
         self.detector.push(block)
         if sensor == 'grip' or len(block) > 1:
@@ -150,7 +154,9 @@ class ImpactPredictor(Node):
 
     def _on_timer(self) -> None:
         """Poll for timed-out sensors; flush when the input has gone quiet."""
-        self.worker.expect_truth = self.use_truth and self.count_publishers(self.truth_topic) > 0
+        since = None if self.first_input is None else time.monotonic() - self.first_input
+        self.worker.expect_truth = truth_expected(self.use_truth, self.count_publishers(self.truth_topic), since,
+                                                  self.worker.truth_wait_s)
         self._emit(self.detector.poll())
         if self.pending_input and time.monotonic() - self.last_input > self.idle_flush_s:
             self.pending_input = False
