@@ -12,12 +12,11 @@ import random
 
 import pytest
 
-from domains import worker_domains
+from domains import worker_domains, xdist_worker
 
 os.environ.setdefault('RACKET_IMPACT_TEST_DOMAIN', str(random.SystemRandom().randint(0, 99)))
 _BASE = int(os.environ['RACKET_IMPACT_TEST_DOMAIN'])
-_DOMAINS = worker_domains(_BASE, int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:]),
-                          int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
+_DOMAINS = worker_domains(_BASE, *xdist_worker())
 
 
 def pytest_configure(config):

@@ -9,7 +9,8 @@ far apart the workers' test counts drift.
 from __future__ import annotations
 
 import itertools
-from typing import Iterator
+import os
+from typing import Iterator, Tuple
 
 #: highest domain handed out (Fast DDS' default port mapping stays valid well beyond it)
 MAX_DOMAIN = 200
@@ -21,3 +22,9 @@ def worker_domains(base: int, worker: int, workers: int) -> Iterator[int]:
         raise ValueError(f'worker {worker} out of 0..{workers - 1}')
     span = MAX_DOMAIN - MAX_DOMAIN % workers
     return ((base + i) % span + 1 for i in itertools.count(worker, workers))
+
+
+def xdist_worker() -> Tuple[int, int]:
+    """(this process's worker index, worker count) under pytest-xdist; (0, 1) without it."""
+    return (int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:]),
+            int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))

@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from domains import MAX_DOMAIN, worker_domains
+from domains import MAX_DOMAIN, worker_domains, xdist_worker
 
 
 @pytest.mark.parametrize('workers', [1, 2, 3, 4, 7, 8])
@@ -26,7 +26,6 @@ def test_worker_index_checked():
 
 def test_this_test_runs_on_its_own_domain(ros_domain):
     assert os.environ['ROS_DOMAIN_ID'] == str(ros_domain)
-    workers = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
-    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+    worker, workers = xdist_worker()
     base = int(os.environ['RACKET_IMPACT_TEST_DOMAIN'])
     assert (ros_domain - 1 - base - worker) % workers == 0
