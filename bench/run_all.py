@@ -85,6 +85,9 @@ TICK = os.sysconf('SC_CLK_TCK')
 RESULTS: Dict[str, object] = {}
 #: --impact-param KEY=VALUE: extra impact_predictor parameters in the live sessions (what-if runs)
 IMPACT_PARAMS: Dict[str, str] = {}
+#: --monitor-priority N: SCHED_FIFO priority of this bench's monitor during live sessions (0: normal); the
+#: node processes it starts are reset to normal scheduling whatever it is
+MONITOR: Dict[str, int] = {'priority': 0}
 
 
 # --------------------------------------------------------------------------- helpers
@@ -500,12 +503,29 @@ def _window_ends_ns():
     return int(round(config.early_post_s * 1e9)), int(round(config.post_trigger_s * 1e9))
 
 
+def _normal_scheduling() -> None:
+    """SCHED_OTHER for the calling thread (a node's ``preexec_fn``: it must not inherit the monitor's policy)."""
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def _all_threads_normal() -> None:
+    """SCHED_OTHER for every thread of this process (the monitor's policy undone after its session)."""
+    from racket_impact_ros.realtime import process_thread_ids
+
+    for tid in process_thread_ids():
+        try:
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except ProcessLookupError:
+            pass
+
+
 def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encoding: str,
                  monitor_sensors: bool, qos_depth: Optional[int] = None, bag: Optional[Path] = None) -> dict:
     """One session through the three node processes; measurements of the run.
 
     bag: accel_stream replays this bag in real time instead of simulating on the fly (the
     stream node then costs what a sensor driver would, not a simulator)."""
+    from racket_impact_ros.realtime import apply_realtime_priority
     from racket_impact_ros.session_runner import node_command
     from racket_impact_ros.streams import SENSORS
 
@@ -538,8 +558,10 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
             cmd[cmd.index('warn')] = 'info'   # its end-of-source line carries the published counts
         logs[name] = open(out / f'{name}.log', 'w')
         procs[name] = subprocess.Popen(cmd, stdout=logs[name], stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                       env=env, start_new_session=True)
+                                       env=env, start_new_session=True,
+                                       preexec_fn=_normal_scheduling if MONITOR['priority'] else None)
     mon = Monitor(monitor_sensors, {n: p.pid for n, p in procs.items()})
+    monitor_scheduling = apply_realtime_priority(MONITOR['priority'])   # after its DDS threads exist
     bench_c0 = time.process_time()
     la_start = load()
     started = time.monotonic()
@@ -581,6 +603,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
             f.close()
         mon.spin_for(0.3)
         mon.close()
+        _all_threads_normal()
     # published counts from accel_stream's log
     published = {}
     m = re.search(r'published (\{[^}]*\})', (out / 'accel_stream.log').read_text())
@@ -588,7 +611,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
         published = json.loads(m.group(1).replace("'", '"'))
     res: dict = {'tag': tag, 'rate_hz': rate_hz, 'encoding': encoding, 'duration_s': duration_s,
                  'load_start': la_start, 'load_end': la_end, 'published': published, 'domain': domain,
-                 'bench_monitor_cpu_s': bench_cpu}
+                 'bench_monitor_cpu_s': bench_cpu, 'monitor_scheduling': monitor_scheduling.describe()}
     sensors = {}
     for s in SENSORS:
         st = mon.diag.get(f'impact_predictor: {s} input', {})
@@ -599,6 +622,8 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
     res['sensors'] = sensors
     processing = mon.diag.get('impact_predictor: processing', {})
     res['early_estimates'] = {k: processing.get(k) for k in ('early_estimates_used', 'early_estimate_errors')}
+    res['node_scheduling'] = {k: processing.get(k) for k in ('scheduling', 'pipeline_child_scheduling',
+                                                             'realtime_priority_error')}
     res['node_timing_s'] = {k: processing.get(k) for k in ('detect_to_publish_median_s', 'detect_to_publish_p99_s',
                                                           'detect_to_publish_max_s', 'processing_median_s',
                                                           'processing_p99_s')}
@@ -736,6 +761,10 @@ def _live_rows(r: dict) -> list:
         rows.append([f'CPU {n} incl. child processes (fraction of one core)', fmt(r['cpu'][n], '.3f'), ''])
     rows.append(['CPU of the three nodes together', fmt(r['cpu_total'], '.3f'), '<= 0.40'])
     rows.append(['CPU of this bench monitor (s, whole run)', fmt(r['bench_monitor_cpu_s'], '.1f'), ''])
+    sched = r.get('node_scheduling') or {}
+    rows.append(['scheduling: impact_predictor / its pipeline child / this monitor',
+                 f"{sched.get('scheduling')} / {sched.get('pipeline_child_scheduling')} / "
+                 f"{r.get('monitor_scheduling')}", ''])
     rows.append(['load average at start .. end', f"{r['load_start']} .. {r['load_end']}", ''])
     return rows
 
@@ -956,7 +985,11 @@ def main() -> int:
     ap.add_argument('--json', default=None, help='also write every measurement here')
     ap.add_argument('--impact-param', action='append', default=[], metavar='KEY=VALUE',
                     help='extra impact_predictor parameter for the live sessions (what-if), e.g. child_process=false')
+    ap.add_argument('--monitor-priority', type=int, default=0, metavar='N',
+                    help='SCHED_FIFO priority of the monitor in live sessions (its timestamps are then not delayed '
+                         'by a loaded machine; the nodes keep their own scheduling)')
     args = ap.parse_args()
+    MONITOR['priority'] = args.monitor_priority
     for item in args.impact_param:
         key, _, value = item.partition('=')
         IMPACT_PARAMS[key] = value

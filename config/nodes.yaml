@@ -36,6 +36,7 @@ impact_predictor:
     qos_reliable: true
     early_estimate: true    # start the inverse estimate once the data reach about 24 ms after the onset
     child_process: true     # run the estimate and the record in a child process (own interpreter)
+    realtime_priority: 0    # SCHED_FIFO priority of the node and its child processes (0: normal; needs rtprio)
 shock_report:
   ros__parameters:
     racket: seed_graphite

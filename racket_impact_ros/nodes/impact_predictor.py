@@ -24,6 +24,7 @@ from racket_impact_ros.nodes.common import (WAVEFORM_DEPTH, ParameterChoices, de
                                             sensor_depth)
 from racket_impact_ros.pipeline import MIN_FIDELITY_RATE_HZ, ImpactResult, PresetNames
 from racket_impact_ros.pipeline_process import PipelineProcess, PipelineRecipe
+from racket_impact_ros.realtime import MAX_PRIORITY, apply_realtime_priority, scheduling_of
 from racket_impact_ros.signal.detect import DetectorConfig
 from racket_impact_ros.window_worker import WindowWorker, truth_expected
 from racket_impact_ros.streams import (DIAGNOSTICS_TOPIC, ENCODINGS, EVENTS_TOPIC, SENSOR_TOPICS, SENSORS,
@@ -64,6 +65,16 @@ class ImpactPredictor(Node):
         early = d('early_estimate', True, 'Start the inverse estimate once the data reach its input horizon '
                   '(about 22.5 ms after the onset), while the post-trigger window is still filling.', read_only=True)
         recipe = PipelineRecipe(presets, detector, support=support, early_windows=early)
+        # before the child starts: it inherits the policy (so does its prediction helper)
+        self.scheduling = apply_realtime_priority(d(
+            'realtime_priority', 0, 'SCHED_FIFO priority of every thread of this node and of its child '
+            'processes (0: normal scheduling). Keeps the event latency when other programs load the cores; '
+            'needs root, CAP_SYS_NICE or an rtprio limit, else a warning and normal scheduling.',
+            lo=0, hi=MAX_PRIORITY, read_only=True))
+        if self.scheduling.requested and not self.scheduling.applied:
+            self.get_logger().warn(self.scheduling.describe())
+        elif self.scheduling.applied:
+            self.get_logger().info(self.scheduling.describe())
         self.child = None
         if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
              'interpreter, another core); false: in a thread of this node.', read_only=True):
@@ -232,7 +243,10 @@ class ImpactPredictor(Node):
                          KeyValue(key='pipeline_in_child_process', value=str(child is not None)),
                          KeyValue(key='child_process_failure', value=(self.child.failed or '') if self.child else ''),
                          KeyValue(key='pipeline_child_pid', value=_pid_text(child and child.pid)),
-                         KeyValue(key='prediction_helper_pid', value=_pid_text(child and child.helper_pid))]
+                         KeyValue(key='prediction_helper_pid', value=_pid_text(child and child.helper_pid)),
+                         KeyValue(key='scheduling', value=scheduling_of(0)),
+                         KeyValue(key='pipeline_child_scheduling', value=_scheduling_text(child and child.pid)),
+                         KeyValue(key='realtime_priority_error', value=self.scheduling.error)]
         status.values += [KeyValue(key=key, value='None' if value is None else f'{value:.6f}')
                           for key, value in (('processing_median_s', timing['process_median_s']),
                                              ('processing_p99_s', timing['process_p99_s']),
@@ -262,6 +276,14 @@ class ImpactPredictor(Node):
 def _pid_text(pid: Optional[int]) -> str:
     """A process id as a diagnostics value ('' for none)."""
     return '' if pid is None else str(pid)
+
+
+def _scheduling_text(pid: Optional[int]) -> str:
+    """A process's scheduling policy and priority as a diagnostics value ('' for none or gone)."""
+    try:
+        return '' if pid is None else scheduling_of(pid)
+    except OSError:
+        return ''
 
 
 def main(args=None) -> int:

@@ -11,7 +11,7 @@ import subprocess
 import threading
 import time
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -25,13 +25,15 @@ BAGS = REPO / 'bags'
 
 
 class NodeProcess:
-    """One node in its own process; stopped with SIGINT (then SIGKILL) at exit."""
+    """One node in its own process; stopped with SIGINT (then SIGKILL) at exit. ``prefix``: a command
+    that runs it (e.g. one that drops a privilege)."""
 
-    def __init__(self, name: str, params: Optional[dict] = None, params_file: Optional[str] = None):
+    def __init__(self, name: str, params: Optional[dict] = None, params_file: Optional[str] = None,
+                 prefix: Sequence[str] = ()):
         self.name = name
-        self.proc = subprocess.Popen(node_command(name, params or {}, params_file), stdin=subprocess.DEVNULL,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     env=dict(os.environ, PYTHONUNBUFFERED='1'), start_new_session=True)
+        self.proc = subprocess.Popen([*prefix, *node_command(name, params or {}, params_file)],
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, env=dict(os.environ, PYTHONUNBUFFERED='1'), start_new_session=True)
 
     def wait(self, timeout: float) -> int:
         """Wait for the process to exit by itself."""

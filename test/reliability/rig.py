@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
@@ -26,7 +26,8 @@ START_TIMEOUT_S = 180.0
 class PredictorRig:
     """impact_predictor under test plus a publisher per sensor topic and a collector."""
 
-    def __init__(self, params: Optional[dict] = None, encoding: Optional[Dict[str, str]] = None):
+    def __init__(self, params: Optional[dict] = None, encoding: Optional[Dict[str, str]] = None,
+                 prefix: Sequence[str] = ()):
         params = dict(params or {})
         self.encoding = {s: 'block' for s in SENSORS}
         self.encoding.update(encoding or {})
@@ -35,7 +36,7 @@ class PredictorRig:
         self.collector = Collector({EVENTS_TOPIC: String, DIAGNOSTICS_TOPIC: DiagnosticArray})
         self.pubs = {s: self.collector.publisher(SENSOR_TOPICS[s], PointCloud2 if e == 'block' else Imu)
                      for s, e in self.encoding.items()}
-        self.node = NodeProcess('impact_predictor', params)
+        self.node = NodeProcess('impact_predictor', params, prefix=prefix)
         self.started = time.monotonic()
         ok = self.collector.wait_for(
             lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values())

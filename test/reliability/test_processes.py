@@ -1,7 +1,8 @@
 """Processes: kill -9 and restart of impact_predictor in a running session,
 kill -9 of a whole session (the recording's closed segments stay complete),
-kill -9 of impact_predictor's pipeline child process, and SIGINT / SIGTERM
-shutting each node down within a bound.
+kill -9 of impact_predictor's pipeline child process, SIGINT / SIGTERM
+shutting each node down within a bound, and impact_predictor's processes
+under SCHED_FIFO (realtime_priority), with and without the right to it.
 
 The shutdown bound (STOP_BOUND_S) is a behaviour bound, not a performance
 figure: the nodes stop between callbacks, so the time is one callback plus
@@ -24,9 +25,11 @@ from std_msgs.msg import String
 
 import faults as F
 from node_helpers import REPO, Collector, NodeProcess
+from privileges import WITHOUT_RTPRIO, may_use_fifo
 from rig import PredictorRig, one_each
 from racket_impact_ros.bag import encodings, open_bag, read_segments
 from racket_impact_ros.derived import SUMMARY_TOPIC
+from racket_impact_ros.realtime import process_thread_ids, scheduling_of
 from racket_impact_ros.streams import DIAGNOSTICS_TOPIC, EVENTS_TOPIC, SENSOR_TOPICS, TRUTH_TOPIC
 
 STOP_BOUND_S = 2.0
@@ -316,3 +319,53 @@ def test_a_paced_session_is_estimated_on_early_windows_in_the_child():
     assert values['pipeline_in_child_process'] == 'True' and values['child_process_failure'] == ''
     assert values['early_estimates_used'] == str(len(truth)) and values['early_estimate_errors'] == '0'
     assert code == 0, err
+
+
+def _threads_scheduling(pid: int) -> set:
+    """The scheduling policies and priorities of every thread of a live process."""
+    return {scheduling_of(tid) for tid in process_thread_ids(pid)}
+
+
+def test_realtime_priority_puts_the_node_and_its_children_under_fifo():
+    """realtime_priority 10: every thread of the node, of its pipeline child and of the prediction
+    helper runs SCHED_FIFO 10 (where this user may), /diagnostics says so, and a session is
+    processed as usual."""
+    rig = PredictorRig({'realtime_priority': 10})
+    try:
+        values = rig.diagnostics()['impact_predictor: processing']['values']
+        pids = [rig.node.proc.pid] + [int(values[f'{name}_pid']) for name in ('pipeline_child', 'prediction_helper')]
+        policies = [_threads_scheduling(pid) for pid in pids]
+        blocks, truth = F.segment(0)
+        rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
+        events = rig.wait_events(len(truth), timeout=90.0)
+    finally:
+        code, err = rig.close()
+    one_each(events, truth)
+    assert all(e['prediction'] is not None for e in events)
+    assert code == 0, err
+    if not may_use_fifo():
+        assert policies == [{'SCHED_OTHER 0'}] * 3 and 'not applied' in err
+        return
+    assert policies == [{'SCHED_FIFO 10'}] * 3
+    assert values['scheduling'] == values['pipeline_child_scheduling'] == 'SCHED_FIFO 10'
+    assert values['realtime_priority_error'] == ''
+
+
+def test_realtime_priority_without_the_right_warns_and_runs_normally():
+    """The same node started without the right to real-time scheduling: a warning that says what is
+    missing, normal scheduling everywhere, the reason in /diagnostics, and the session processed."""
+    rig = PredictorRig({'realtime_priority': 10}, prefix=WITHOUT_RTPRIO)
+    try:
+        values = rig.diagnostics()['impact_predictor: processing']['values']
+        policies = _threads_scheduling(rig.node.proc.pid) | _threads_scheduling(int(values['pipeline_child_pid']))
+        blocks, truth = F.segment(0)
+        rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
+        events = rig.wait_events(len(truth), timeout=90.0)
+    finally:
+        code, err = rig.close()
+    one_each(events, truth)
+    assert code == 0, err
+    assert policies == {'SCHED_OTHER 0'}
+    assert values['scheduling'] == values['pipeline_child_scheduling'] == 'SCHED_OTHER 0'
+    assert values['realtime_priority_error'] == 'PermissionError: Operation not permitted'
+    assert 'WARN' in err and 'not applied' in err and 'rtprio' in err
