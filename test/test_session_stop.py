@@ -9,9 +9,17 @@ from racket_impact_ros.session_runner import _stop
 STARTING = 'import sys, time; print("importing", flush=True); time.sleep(30)'
 
 
+def _default_signals() -> None:
+    """SIGINT and SIGQUIT at their default action in the child: a shell without job control starts
+    its background commands with both ignored (``make test &``), and an ignored SIGINT at start
+    keeps Python from installing its KeyboardInterrupt handler, which is what this test is about."""
+    for signum in (signal.SIGINT, signal.SIGQUIT):
+        signal.signal(signum, signal.SIG_DFL)
+
+
 def _starting_process() -> subprocess.Popen:
     proc = subprocess.Popen([sys.executable, '-c', STARTING], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=_default_signals)
     assert proc.stdout.readline().strip() == 'importing'
     return proc
 
