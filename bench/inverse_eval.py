@@ -173,8 +173,12 @@ def main():
     ap.add_argument('--presets', nargs='+', default=['default_lab', 'noisy', 'consumer_imu'])
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='ImpactEstimator keyword arguments (numbers) over the pipeline\'s defaults')
+    ap.add_argument('--sensors', nargs='+', default=None, choices=('grip', 'wrist'),
+                    help="the forward model's outputs the estimator fits (default: the pipeline's, grip and wrist)")
     args = ap.parse_args()
     overrides = {k: float(v) for k, v in (item.split('=', 1) for item in args.set)}
+    if args.sensors:
+        overrides['sensors'] = tuple(args.sensors)
     jobs = []
     for preset in args.presets:
         seeds = args.seeds if preset == 'default_lab' else args.seeds[:1]

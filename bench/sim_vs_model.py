@@ -8,7 +8,16 @@ predict it with the model; print contact time, e, peak force and the grip /
 wrist / elbow shock peaks side by side. Nothing is fitted: this is how far
 the two disagree.
 
-Usage: sim_vs_model.py [--markdown]
+Usage: sim_vs_model.py [--rigid]
+
+--rigid adds, for the hand-held racket at 30 m/s and impact points every 20 mm
+over the face, the impulse (simulated contact force integrated against the
+model's half-sine shock force) and the grip sensor's rigid-body velocity
+change per unit impulse: simulated, the grip acceleration integrated and
+averaged over 2-10 ms after the contact (one period of the held frame's first
+mode, which averages it out, before the hand pushes back); model, Eq 29's
+1/(M_R + M_H) + (x_j - x_G)(x_s - x_G)/I_G. Its slope over the face is what
+the rigid part of the inverse estimate reads the location from.
 """
 from __future__ import annotations
 
@@ -21,6 +30,10 @@ from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.sim.stroke import simulate_stroke
 
 LOCATIONS_M = (0.45, 0.49, 0.525, 0.56, 0.60)
+RIGID_LOCATIONS_M = np.arange(0.44, 0.621, 0.02)
+RIGID_SPEED_MPS = 30.0
+#: averaging window of the simulated grip velocity after the contact ends (s)
+RIGID_WINDOW_S = (0.002, 0.010)
 SPEEDS_MPS = (15.0, 30.0)
 SHOCK_WINDOW_S = 0.05
 
@@ -52,10 +65,39 @@ def model_row(predictor: Predictor, x: float, v: float, support: str) -> dict:
             'grip': p.grip_peak_accel_mps2, 'wrist': p.wrist_peak_accel_mps2, 'elbow': p.elbow_peak_accel_mps2}
 
 
+def rigid_row(predictor: Predictor, x: float, v: float) -> dict:
+    """Impulse (N s) and grip velocity change per impulse (m/s per N s), simulated and modelled."""
+    stroke = simulate_stroke(location_m=x, ball_speed_mps=v, config='hand')
+    contact = stroke.contact
+    impulse = float(np.trapezoid(contact.force, contact.t))
+    t = stroke.response_t
+    velocity = np.cumsum(stroke.response['grip_z']) * (t[1] - t[0])
+    after = (t >= contact.t[-1] + RIGID_WINDOW_S[0]) & (t < contact.t[-1] + RIGID_WINDOW_S[1])
+    p = predictor.predict(ball_speed_in_mps=v, racket_speed_mps=0.0, location_m=x, support='hand', waveforms=False)
+    return {'x': x, 'impulse_sim': impulse, 'impulse_model': 2.0 * p.shock_peak_force_n * p.shock_contact_time_s / np.pi,
+            'grip_per_impulse_sim': float(velocity[after].mean()) / impulse,
+            'grip_per_impulse_model': float(predictor.system.rigid_accel_per_force(x, predictor.grip_sensor_m))}
+
+
+def print_rigid(predictor: Predictor) -> None:
+    """The --rigid table and the slopes of grip velocity per impulse over the face."""
+    rows = [rigid_row(predictor, float(x), RIGID_SPEED_MPS) for x in RIGID_LOCATIONS_M]
+    print('\n| x (mm) | impulse sim / model (N s) | grip velocity per impulse sim / model (m/s per N s) |')
+    print('|---|---|---|')
+    for r in rows:
+        print(f"| {r['x'] * 1e3:.0f} | {r['impulse_sim']:.3f} / {r['impulse_model']:.3f} | "
+              f"{r['grip_per_impulse_sim']:.3f} / {r['grip_per_impulse_model']:.3f} |")
+    x = np.array([r['x'] for r in rows])
+    for key in ('grip_per_impulse_sim', 'grip_per_impulse_model'):
+        slope = np.polyfit(x, [r[key] for r in rows], 1)[0]
+        print(f'{key}: slope {slope:.2f} per m over the face')
+
+
 def main() -> None:
     """Print the comparison tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.parse_args()
+    parser.add_argument('--rigid', action='store_true', help='also the impulse and grip rigid-velocity table')
+    args = parser.parse_args()
     predictor = model()
     print('| support | x (mm) | v (m/s) | T_c sim / model (ms) | e sim / model | F_peak sim / model (N) '
           '| grip peak sim / model (m/s^2) | wrist peak sim / model | elbow peak sim / model |')
@@ -79,6 +121,8 @@ def main() -> None:
     for key, values in ratios.items():
         values = np.asarray(values)
         print(f'| {key} | {np.median(values):.2f} | {values.min():.2f} | {values.max():.2f} |')
+    if args.rigid:
+        print_rigid(predictor)
 
 
 if __name__ == '__main__':
