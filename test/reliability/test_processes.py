@@ -326,11 +326,11 @@ def _threads_scheduling(pid: int) -> set:
     return {scheduling_of(tid) for tid in process_thread_ids(pid)}
 
 
-def test_realtime_priority_puts_the_node_and_its_children_under_fifo():
-    """realtime_priority 10: every thread of the node, of its pipeline child and of the prediction
-    helper runs SCHED_FIFO 10 (where this user may), /diagnostics says so, and a session is
-    processed as usual."""
-    rig = PredictorRig({'realtime_priority': 10})
+def _realtime_session(prefix=()):
+    """impact_predictor at realtime_priority 10 (started under ``prefix``) through one segment:
+    (its processing diagnostics before the session, the scheduling of every thread of the node,
+    its pipeline child and its prediction helper, the events, exit code, stderr)."""
+    rig = PredictorRig({'realtime_priority': 10}, prefix=prefix)
     try:
         values = rig.diagnostics()['impact_predictor: processing']['values']
         pids = [rig.node.proc.pid] + [int(values[f'{name}_pid']) for name in ('pipeline_child', 'prediction_helper')]
@@ -343,6 +343,14 @@ def test_realtime_priority_puts_the_node_and_its_children_under_fifo():
     one_each(events, truth)
     assert all(e['prediction'] is not None for e in events)
     assert code == 0, err
+    return values, policies, err
+
+
+def test_realtime_priority_puts_the_node_and_its_children_under_fifo():
+    """realtime_priority 10: every thread of the node, of its pipeline child and of the prediction
+    helper runs SCHED_FIFO 10 (where this user may), /diagnostics says so, and a session is
+    processed as usual."""
+    values, policies, err = _realtime_session()
     if not may_use_fifo():
         assert policies == [{'SCHED_OTHER 0'}] * 3 and 'not applied' in err
         return
@@ -354,18 +362,8 @@ def test_realtime_priority_puts_the_node_and_its_children_under_fifo():
 def test_realtime_priority_without_the_right_warns_and_runs_normally():
     """The same node started without the right to real-time scheduling: a warning that says what is
     missing, normal scheduling everywhere, the reason in /diagnostics, and the session processed."""
-    rig = PredictorRig({'realtime_priority': 10}, prefix=WITHOUT_RTPRIO)
-    try:
-        values = rig.diagnostics()['impact_predictor: processing']['values']
-        policies = _threads_scheduling(rig.node.proc.pid) | _threads_scheduling(int(values['pipeline_child_pid']))
-        blocks, truth = F.segment(0)
-        rig.play(F.Feed(F.encode_all(blocks), truth), rate_factor=2.0)
-        events = rig.wait_events(len(truth), timeout=90.0)
-    finally:
-        code, err = rig.close()
-    one_each(events, truth)
-    assert code == 0, err
-    assert policies == {'SCHED_OTHER 0'}
+    values, policies, err = _realtime_session(prefix=WITHOUT_RTPRIO)
+    assert policies == [{'SCHED_OTHER 0'}] * 3
     assert values['scheduling'] == values['pipeline_child_scheduling'] == 'SCHED_OTHER 0'
     assert values['realtime_priority_error'] == 'PermissionError: Operation not permitted'
     assert 'WARN' in err and 'not applied' in err and 'rtprio' in err
