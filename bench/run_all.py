@@ -603,7 +603,8 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
             f.close()
         mon.spin_for(0.3)
         mon.close()
-        _all_threads_normal()
+        if monitor_scheduling.applied:
+            _all_threads_normal()
     # published counts from accel_stream's log
     published = {}
     m = re.search(r'published (\{[^}]*\})', (out / 'accel_stream.log').read_text())
