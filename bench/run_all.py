@@ -508,24 +508,13 @@ def _normal_scheduling() -> None:
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
 
-def _all_threads_normal() -> None:
-    """SCHED_OTHER for every thread of this process (the monitor's policy undone after its session)."""
-    from racket_impact_ros.realtime import process_thread_ids
-
-    for tid in process_thread_ids():
-        try:
-            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
-        except ProcessLookupError:
-            pass
-
-
 def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encoding: str,
                  monitor_sensors: bool, qos_depth: Optional[int] = None, bag: Optional[Path] = None) -> dict:
     """One session through the three node processes; measurements of the run.
 
     bag: accel_stream replays this bag in real time instead of simulating on the fly (the
     stream node then costs what a sensor driver would, not a simulator)."""
-    from racket_impact_ros.realtime import apply_realtime_priority
+    from racket_impact_ros.realtime import apply_realtime_priority, restore_normal_scheduling
     from racket_impact_ros.session_runner import node_command
     from racket_impact_ros.streams import SENSORS
 
@@ -604,7 +593,7 @@ def live_session(work: Path, tag: str, duration_s: float, rate_hz: float, encodi
         mon.spin_for(0.3)
         mon.close()
         if monitor_scheduling.applied:
-            _all_threads_normal()
+            restore_normal_scheduling()   # the monitor's policy undone after its session
     # published counts from accel_stream's log
     published = {}
     m = re.search(r'published (\{[^}]*\})', (out / 'accel_stream.log').read_text())

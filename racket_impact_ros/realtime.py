@@ -65,6 +65,15 @@ def scheduling_of(tid: int) -> str:
     return f'{POLICY_NAMES.get(policy, str(policy))} {os.sched_getparam(tid).sched_priority}'
 
 
+def restore_normal_scheduling() -> None:
+    """Every thread of this process back to SCHED_OTHER (undoes :func:`apply_realtime_priority`)."""
+    for tid in process_thread_ids():
+        try:
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except ProcessLookupError:
+            pass                # the thread ended meanwhile
+
+
 def apply_realtime_priority(priority: int,
                             setter: Optional[Callable[[int, int, object], None]] = None) -> SchedulingOutcome:
     """Put every thread of this process under SCHED_FIFO at ``priority`` (1-99; 0 does nothing).

@@ -66,7 +66,8 @@ def test_failure_part_way_puts_the_changed_threads_back():
 
 CHILD = textwrap.dedent('''
     import json, multiprocessing, os, sys, threading
-    from racket_impact_ros.realtime import apply_realtime_priority, process_thread_ids, scheduling_of
+    from racket_impact_ros.realtime import (apply_realtime_priority, process_thread_ids, restore_normal_scheduling,
+                                            scheduling_of)
 
     def report(conn):
         conn.send({tid: scheduling_of(tid) for tid in process_thread_ids()})
@@ -85,9 +86,11 @@ CHILD = textwrap.dedent('''
         proc.start()
         spawned = parent.recv()
         proc.join()
+        restore_normal_scheduling()
+        restored = {tid: scheduling_of(tid) for tid in process_thread_ids()}
         stop.set()
         print(json.dumps({'applied': outcome.applied, 'threads_changed': outcome.threads, 'error': outcome.error,
-                          'threads': threads, 'spawned': spawned}))
+                          'threads': threads, 'spawned': spawned, 'restored': restored}))
 ''')
 
 
@@ -110,6 +113,7 @@ def test_every_thread_and_later_threads_and_spawned_children_are_fifo(tmp_path):
     assert len(out['threads']) >= 5
     assert set(out['threads'].values()) == {'SCHED_FIFO 12'}
     assert set(out['spawned'].values()) == {'SCHED_FIFO 12'}
+    assert set(out['restored'].values()) == {'SCHED_OTHER 0'}     # restore_normal_scheduling undoes it
 
 
 def test_without_the_right_nothing_changes_and_the_outcome_says_why(tmp_path):
