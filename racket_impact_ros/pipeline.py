@@ -21,6 +21,7 @@ window it detects; ``racket-impact analyze`` does the same over a bag.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -38,6 +39,7 @@ from racket_impact_ros.signal.detect import (DetectorConfig, EarlyWindow, Impact
 from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.signal.orientation import mounted_shock_axes
 from racket_impact_ros.signal.stamp_delay import stamp_delays_s
+from racket_impact_ros.signal.velocity_step import StepEstimator
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
 EVENT_SCHEMA = 'racket_impact/event'
@@ -245,12 +247,43 @@ class ImpactPipeline:
             reach = self.detector_config.early_post_s
             if any(self.estimator.input_post_s_at(rate) > reach for rate in rates.values()):
                 return None
-        return self._estimate_stage(self._estimate_inputs(measured, times, rates), truth)
+        return self._estimate_stage(self._estimate_inputs(measured, times, rates), truth,
+                                    self._step_input(window, measured, times))
 
-    def _estimate_stage(self, inputs: Dict[str, tuple], truth: Optional[dict] = None) -> WindowEstimate:
+    @functools.cached_property
+    def step_estimator(self) -> StepEstimator:
+        """The low-fidelity estimate from the grip's velocity step (``signal.velocity_step``),
+        for sensors too slow for the inverse fit; built on first use (about 0.1 s)."""
+        racket = self.objects['racket']
+        return StepEstimator(self.predictor.waveforms, racket.face_centre_from_grip_end_m, racket.face_half_length_m,
+                             bounds_speed_mps=self.estimator.bounds_speed_mps,
+                             saturation_run=self.estimator.saturation_run)
+
+    @staticmethod
+    def _step_input(window, measured, times) -> Optional[tuple]:
+        """(times s after the onset, shock-axis m/s^2, whether the detector found it saturated)
+        of the grip's whole window, or None."""
+        if 'grip' not in measured:
+            return None
+        return times['grip'], measured['grip'], 'saturated' in window.windows['grip'].flags
+
+    def _fallback_estimate(self, estimate: Estimate, step_input: Optional[tuple]) -> Estimate:
+        """``estimate``, or, where the inverse fit could not be made because a sensor is too slow
+        for it (``low_sample_rate``) and the grip's whole window is at hand, the step
+        estimator's low-fidelity estimate (its flags: the fit's rate, missing-sensor and
+        saturation flags, ``low_fidelity``, ``location_from_prior``)."""
+        if estimate.ok or step_input is None or 'low_sample_rate' not in estimate.flags:
+            return estimate
+        kept = [f for f in estimate.flags if f in ('low_sample_rate', 'nan_samples') or
+                f.startswith(('missing_sensor:', 'saturated:'))]
+        return self.step_estimator.estimate(step_input[0], step_input[1], flags=kept, saturated=step_input[2])
+
+    def _estimate_stage(self, inputs: Dict[str, tuple], truth: Optional[dict] = None,
+                        step_input: Optional[tuple] = None) -> WindowEstimate:
         """The estimate stage on the samples ``_estimate_inputs`` selected (and at ``truth``).
         With a ``prediction_helper``, the predictions at the estimate are made there while the
-        estimator finishes (its consistency refits) and the prediction at the truth is made here."""
+        estimator finishes (its consistency refits) and the prediction at the truth is made here.
+        step_input: the grip's whole window (``_step_input``), for ``_fallback_estimate``."""
         clock = StageClock()
         helper = self.prediction_helper
         submitted = []
@@ -261,6 +294,7 @@ class ImpactPipeline:
         estimate = self.estimator.estimate({s: i[0] for s, i in inputs.items()}, {s: i[1] for s, i in inputs.items()},
                                            {s: i[2] for s, i in inputs.items()},
                                            on_solution=start_predictions if helper is not None else None)
+        estimate = self._fallback_estimate(estimate, step_input)
         at_truth = self._predict_at_truth(truth) if truth is not None else None
         points = helper.collect(self._difference_point) if any(submitted) else None
         prediction, sigma = self._predict_with_sigma(estimate, points) if estimate.ok else (None, None)
@@ -312,7 +346,7 @@ class ImpactPipeline:
             flags.append('low_sample_rate')
         inputs = self._estimate_inputs(measured, times, rates)
         if early is None or not early.read_the_same(inputs):
-            early = self._estimate_stage(inputs, truth)
+            early = self._estimate_stage(inputs, truth, self._step_input(window, measured, times))
         else:
             clock.include(early.elapsed_s, early.cpu_s)   # processing_time_s / processing_cpu_s: both stages
         estimate = dataclasses.replace(early.estimate, flags=tuple(dict.fromkeys([*flags, *early.estimate.flags])))

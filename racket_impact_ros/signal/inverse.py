@@ -241,8 +241,8 @@ from racket_impact_ros.signal.grid_kernel import grid_moments, packed_outer
 from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
                                                       jsonable, package_version, predictor_cache_key)
 from racket_impact_ros.signal.surrogate_kernel import bounded_lm, sensor_bands, sensor_model
-from racket_impact_ros.signal.window_math import (autocorr_time, cumtrapz, sample_rate_hz, true_runs, valid_rate,
-                                                  zero_phase_filter)
+from racket_impact_ros.signal.window_math import (autocorr_time, clipped_samples, cumtrapz, sample_rate_hz, true_runs,
+                                                  valid_rate, zero_phase_filter)
 
 ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
 #: ``ImpactEstimator.estimate``'s on_solution(location m, speed m/s, statistical 3x3 covariance).
@@ -950,30 +950,8 @@ class ImpactEstimator:
         return _Prep(name, tw, y, q, noise, signal_rms, step)
 
     def _clipped(self, a: np.ndarray, good: np.ndarray) -> np.ndarray:
-        """Samples clipped at the sensor's range: the window's extreme value,
-        standing far above the window's typical level, taken by at least
-        ``saturation_run`` samples (a clipped signal sits exactly on the rail;
-        a real peak is reached once). At low rates a clipped peak may be a
-        single sample, so the samples need not be consecutive."""
-        out = np.zeros(a.size, dtype=bool)
-        ag = a[good]
-        if ag.size < 16:
-            return out
-        runs = []
-        for extreme in (float(ag.max()), float(ag.min())):
-            tol = 1e-6 * abs(extreme) + 1e-12
-            at = good & (np.abs(a - extreme) <= tol)
-            if int(at.sum()) >= self.saturation_run:
-                runs.append((extreme, at))
-        if not runs:
-            return out     # no extreme is held: nothing is clipped (the medians are not needed)
-        med = float(np.median(ag))
-        head = ag[:max(8, ag.size // 8)]  # the quiet lead-in (a window can be mostly clipped)
-        spread = min(float(np.median(np.abs(ag - med))), float(np.median(np.abs(head - np.median(head))))) + 1e-12
-        for extreme, at in runs:
-            if abs(extreme - med) >= 5.0 * spread:
-                out |= at
-        return out
+        """Samples clipped at the sensor's range (``window_math.clipped_samples``)."""
+        return clipped_samples(a, good, self.saturation_run)
 
     # ------------------------------------------------------------------ estimate
     def estimate(self, window_times_s: Mapping[str, np.ndarray], window_accel_z: Mapping[str, np.ndarray],

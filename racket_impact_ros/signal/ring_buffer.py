@@ -56,6 +56,9 @@ FLAG_NONFINITE = np.uint8(1)
 FLAG_SATURATED = np.uint8(2)
 FLAG_GAP_BEFORE = np.uint8(4)
 FLAG_CLOCK_JUMP = np.uint8(8)
+#: samples of the previous blocks kept for the flat-run test: a run that began in them is judged by
+#: its own entry step, not taken as clipped for want of it (blocks of a 500 Hz sensor hold few samples)
+FLAT_TAIL_SAMPLES = 64
 
 
 @dataclass
@@ -399,7 +402,7 @@ class SensorBuffer:
         if amax < self.flat_min or r < 2:
             self._absmax = np.maximum(self._absmax, absa.max(axis=0))
             if r >= 2:
-                self._tail = a[-(r - 1):].copy() if n >= r - 1 else np.vstack((self._tail, a))[-(r - 1):]
+                self._tail = np.vstack((self._tail, a))[-max(r - 1, FLAT_TAIL_SAMPLES):].copy()
             return None
         out = np.zeros(n, np.uint8)
         runmax = np.maximum.accumulate(np.vstack((self._absmax[None, :], absa)), axis=0)[1:]
@@ -422,15 +425,15 @@ class SensorBuffer:
             mark = (idx[:, None] - np.arange(r)[None, :]).ravel()
             mark = mark[mark >= 0]
             out[mark] |= FLAG_SATURATED
-        self._tail = ext[-(r - 1):].copy()
+        self._tail = ext[-max(r - 1, FLAT_TAIL_SAMPLES):].copy()
         return out if out.any() else None
 
     @staticmethod
     def _steep_entry(ext: np.ndarray, eq: np.ndarray) -> np.ndarray:
         """Per sample and axis: the run of equal samples holding it was entered by a step of at
-        least 0.5 % of its level (or began before the data at hand). A clipped shock arrives
-        steeply; a slowly varying axis (the swing's centripetal acceleration) sits on one
-        quantisation level for a while without being clipped."""
+        least 0.5 % of its level (or began before the data at hand, ``FLAT_TAIL_SAMPLES`` back). A
+        clipped shock arrives steeply; a slowly varying axis (the swing's centripetal
+        acceleration) sits on one quantisation level for a while without being clipped."""
         index = np.arange(ext.shape[0])[:, None]
         start = np.maximum.accumulate(np.where(eq, 0, index), axis=0)
         before = np.take_along_axis(ext, np.maximum(start - 1, 0), axis=0)

@@ -46,6 +46,33 @@ def true_runs(mask: np.ndarray) -> List[Tuple[int, int]]:
     return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
 
 
+def clipped_samples(a: np.ndarray, good: np.ndarray, saturation_run: int) -> np.ndarray:
+    """Samples clipped at the sensor's range (bool per sample of ``a``, m/s^2; ``good``: the
+    finite ones): the window's extreme value, standing far above the window's typical level,
+    taken by at least ``saturation_run`` samples (a clipped signal sits exactly on the rail;
+    a real peak is reached once). At low rates a clipped peak may be a single sample, so the
+    samples need not be consecutive. Windows of fewer than 16 good samples: none."""
+    out = np.zeros(a.size, dtype=bool)
+    ag = a[good]
+    if ag.size < 16:
+        return out
+    runs = []
+    for extreme in (float(ag.max()), float(ag.min())):
+        tol = 1e-6 * abs(extreme) + 1e-12
+        at = good & (np.abs(a - extreme) <= tol)
+        if int(at.sum()) >= saturation_run:
+            runs.append((extreme, at))
+    if not runs:
+        return out     # no extreme is held: nothing is clipped (the medians are not needed)
+    med = float(np.median(ag))
+    head = ag[:max(8, ag.size // 8)]  # the quiet lead-in (a window can be mostly clipped)
+    spread = min(float(np.median(np.abs(ag - med))), float(np.median(np.abs(head - np.median(head))))) + 1e-12
+    for extreme, at in runs:
+        if abs(extreme - med) >= 5.0 * spread:
+            out |= at
+    return out
+
+
 @njit(cache=True, nogil=True)
 def autocorr_time(r: np.ndarray) -> float:
     """Integrated autocorrelation time in samples: 1 + 2 * sum of the

@@ -156,6 +156,37 @@ def test_saturation_configured_range_and_flat_top():
     assert b3.stats().saturated == 0
 
 
+def test_a_slow_quantised_axis_at_500_hz_is_not_saturation_across_blocks():
+    """The swing's centripetal acceleration at 500 Hz: a 16-bit sensor's level (0.3 m/s^2 steps)
+    held for several samples at its running maximum, the hold crossing a block boundary. Only a
+    run entered by a steep step is clipped; a clipped shock at 500 Hz still is."""
+    fs, lsb = 500.0, 0.2993
+    t = np.arange(400) / fs
+    level = -190.0 * np.sin(np.pi * t / t[-1]) ** 2            # the swing's omega^2 R, its maximum mid-way
+    x = np.round(level / lsb) * lsb
+    run = np.flatnonzero(x == x[np.argmax(np.abs(x))])
+    assert run.size >= 3                                        # a flat run at the maximum
+    a = np.zeros((400, 3), np.float32)
+    a[:, 0] = x
+    b = SensorBuffer('grip', reorder_s=0.0)
+    cut = int(run[3])                          # a block boundary three samples into the run
+    for i0, i1 in ((0, cut), (cut, 400)):
+        b.push(SampleBlock('grip', 'f', T0 + int(round(i0 / fs * 1e9)), (t[i0:i1] - t[i0]).astype(np.float32),
+                           a[i0:i1]))
+        b.commit()
+    assert b.stats().saturated == 0
+    a[200:203, 2] = 1500.0                                      # a shock clipped on three samples
+    a[199, 2], a[203, 2] = 400.0, 300.0
+    b2 = SensorBuffer('grip', reorder_s=0.0)
+    for i0, i1 in ((0, 201), (201, 400)):
+        b2.push(SampleBlock('grip', 'f', T0 + int(round(i0 / fs * 1e9)), (t[i0:i1] - t[i0]).astype(np.float32),
+                            a[i0:i1]))
+        b2.commit()
+    _, _, f = b2.valid()
+    flagged = set(np.flatnonzero(f & FLAG_SATURATED).tolist())
+    assert {201, 202} <= flagged <= {200, 201, 202}       # a committed block's samples are not re-flagged
+
+
 def test_clock_jumps_forward_and_backward():
     b = SensorBuffer('grip', reorder_s=0.0, clock_jump_s=1.0)
     b.push(blk(0, 200))

@@ -1,0 +1,84 @@
+"""500 Hz sensors through the offline pipeline (the live nodes run the same stages): every
+string hit gets a low-fidelity estimate from the grip's velocity step and a prediction at
+it, flagged; a 20 kHz session of the same strokes keeps the inverse fit; a grip that clips
+gets none."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from racket_impact_ros.pipeline import ImpactPipeline, analyze_streams
+from racket_impact_ros.sim.session import SessionPlan, simulate_session
+
+SEED = 21
+STROKES = 6
+
+
+@pytest.fixture(scope='module')
+def pipeline():
+    return ImpactPipeline()
+
+
+def _events(pipeline, rate_hz, preset='default_lab'):
+    session = simulate_session(SessionPlan.from_preset(preset, seed=SEED, n_strokes=STROKES, sample_rate_hz=rate_hz,
+                                                       frame_hit_fraction=0.0))
+    impacts = np.array([t['impact_time_ns'] for t in session.truth])
+    out = []
+    for result in analyze_streams(pipeline, session.streams, session.truth):
+        # the nearest stroke: at 500 Hz a detector onset can be further off than the truth index's 5 ms
+        nearest = session.truth[int(np.argmin(np.abs(impacts - result.event['onset_ns'])))]
+        out.append((result.event, nearest))
+    return out, session
+
+
+def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pipeline):
+    events, session = _events(pipeline, 500.0)
+    assert sorted(t['stroke_index'] for _, t in events) == list(range(STROKES))
+    for event, truth in events:
+        est = event['estimate']
+        assert est['method'] == 'velocity_step'
+        assert {'low_sample_rate', 'low_fidelity', 'location_from_prior'} <= set(event['flags'])
+        assert 'no_prediction' not in event['flags'] and event['prediction'] is not None
+        assert event['prediction_sigma'] is not None
+        racket_centre = pipeline.objects['racket'].face_centre_from_grip_end_m
+        assert est['location_m'] == pytest.approx(racket_centre)
+        v = truth['relative_speed_mps']
+        assert abs(est['relative_speed_mps'] - v) < 3.0 * est['relative_speed_sigma_mps']
+        assert abs(est['relative_speed_mps'] - v) < 0.2 * v
+        # the contact start (onset + shift) against the simulated impact time, within 2 ms
+        start_ns = event['onset_ns'] + est['onset_shift_s'] * 1e9
+        assert abs(start_ns - truth['impact_time_ns']) < 2.0e6
+
+
+def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(pipeline):
+    events, _ = _events(pipeline, 500.0)
+    onset = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in events]) * 1e-9
+    start = onset + np.array([e['estimate']['onset_shift_s'] for e, _ in events])
+    assert np.sqrt(np.mean(start ** 2)) < 0.5 * np.sqrt(np.mean(onset ** 2))
+
+
+def test_20_khz_strokes_keep_the_inverse_fit(pipeline):
+    events, _ = _events(pipeline, 20000.0)
+    assert len(events) == STROKES
+    assert all(e['estimate']['method'] != 'velocity_step' and 'low_fidelity' not in e['flags'] for e, _ in events)
+
+
+def test_a_clipping_500_hz_grip_gets_no_prediction(pipeline):
+    session = simulate_session(SessionPlan.from_preset('default_lab', seed=SEED, n_strokes=STROKES, sample_rate_hz=500.0,
+                                                       frame_hit_fraction=0.0))
+    grip = session.streams['grip']
+    # a range every stroke's grip pulse exceeds (the sampled peaks, from the samples themselves)
+    peaks = [float(np.max(np.abs(grip.accel[np.abs(grip.times_ns - t['impact_time_ns']) < 20_000_000, 2])))
+             for t in session.truth]
+    rail = 0.3 * min(peaks)
+    grip.accel[:, 2] = np.clip(grip.accel[:, 2], -rail, rail)
+    # at 500 Hz the rail holds a sample or two per pulse: the sensor's range tells (as configured in a lab)
+    ranged = ImpactPipeline(detector_config=dataclasses.replace(pipeline.detector_config,
+                                                                saturation_mps2={'grip': rail}))
+    results = analyze_streams(ranged, session.streams, session.truth)
+    assert len(results) == STROKES
+    for r in results:
+        assert r.event['prediction'] is None and 'no_prediction' in r.event['flags']
+        assert 'saturated:grip' in r.event['estimate']['flags']
