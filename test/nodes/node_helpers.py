@@ -19,6 +19,7 @@ from rclpy.executors import SingleThreadedExecutor
 from racket_impact_ros.derived import RECORD_TOPICS
 from racket_impact_ros.nodes.common import qos_from, record_qos
 from racket_impact_ros.session_runner import node_command
+from racket_impact_ros.streams import EVENTS_TOPIC
 
 REPO = Path(__file__).resolve().parents[2]
 BAGS = REPO / 'bags'
@@ -123,3 +124,22 @@ class Collector:
         self._thread.join(timeout=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def stream_into_predictor(collector: 'Collector', stream_params: dict, expected_events: int,
+                          timeout: float = 180.0, impact_params: Optional[dict] = None) -> None:
+    """Run impact_predictor (``impact_params``) and accel_stream (``stream_params``, waiting for
+    one subscriber) until the stream ends and ``expected_events`` events reached ``collector``,
+    two seconds more for anything extra (duplicates), then stop both and close the collector;
+    asserts that the stream and the predictor exited cleanly."""
+    impact = NodeProcess('impact_predictor', impact_params or {})
+    stream = NodeProcess('accel_stream', dict({'wait_for_subscribers': 1, 'wait_timeout_s': 120.0}, **stream_params))
+    try:
+        assert stream.wait(timeout) == 0
+        collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= expected_events, 15.0)
+        collector.wait_for(lambda: False, 2.0)
+    finally:
+        stream.stop()
+        code, _, err = impact.stop()
+        collector.close()
+    assert code == 0, err

@@ -4,7 +4,7 @@ import json
 
 from std_msgs.msg import String
 
-from node_helpers import Collector, NodeProcess
+from node_helpers import Collector, stream_into_predictor
 from racket_impact_ros.bag import encodings
 from racket_impact_ros.streams import EVENTS_TOPIC, TRUTH_TOPIC
 
@@ -13,18 +13,8 @@ STROKES = 3
 
 def test_500_hz_session_events_carry_a_flagged_prediction():
     collector = Collector({EVENTS_TOPIC: String, TRUTH_TOPIC: String})
-    impact = NodeProcess('impact_predictor', {})
-    stream = NodeProcess('accel_stream', {'strokes': STROKES, 'seed': 31, 'rate_factor': 2.0, 'sample_rate_hz': 500.0,
-                                          'wait_for_subscribers': 1, 'wait_timeout_s': 120.0})
-    try:
-        assert stream.wait(180.0) == 0
-        collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= STROKES, 20.0)
-        collector.wait_for(lambda: False, 2.0)     # anything extra would arrive now
-    finally:
-        stream.stop()
-        code, _, err = impact.stop()
-        collector.close()
-    assert code == 0, err
+    stream_into_predictor(collector, {'strokes': STROKES, 'seed': 31, 'rate_factor': 2.0, 'sample_rate_hz': 500.0},
+                          STROKES)
     events = [json.loads(encodings.decode_string(raw)) for raw in collector.raws(EVENTS_TOPIC)]
     truth = [json.loads(encodings.decode_string(raw)) for raw in collector.raws(TRUTH_TOPIC)]
     assert len(truth) == STROKES and len(events) == STROKES

@@ -7,7 +7,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import String
 
-from node_helpers import BAGS, Collector, NodeProcess
+from node_helpers import BAGS, Collector, NodeProcess, stream_into_predictor
 from racket_impact_ros.bag import encodings, open_bag
 from racket_impact_ros.streams import EVENTS_TOPIC, SENSORS, waveform_topic
 
@@ -26,18 +26,8 @@ def replay_events(bag_name: str, timeout: float = 180.0):
     topics = {EVENTS_TOPIC: String}
     topics.update({waveform_topic(s, 'measured'): PointCloud2 for s in SENSORS})
     collector = Collector(topics)
-    impact = NodeProcess('impact_predictor', {f'{s}_encoding': e for s, e in encoding.items()})
-    stream = NodeProcess('accel_stream', {'source': 'bag', 'bag_path': str(path), 'rate_factor': 2.0,
-                                          'wait_for_subscribers': 1, 'wait_timeout_s': 120.0})
-    try:
-        assert stream.wait(timeout) == 0
-        collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= len(truth), 15.0)
-        collector.wait_for(lambda: False, 2.0)  # anything extra (duplicates) would arrive now
-    finally:
-        stream.stop()
-        code, _, err = impact.stop()
-        collector.close()
-    assert code == 0, err
+    stream_into_predictor(collector, {'source': 'bag', 'bag_path': str(path), 'rate_factor': 2.0}, len(truth),
+                          timeout, impact_params={f'{s}_encoding': e for s, e in encoding.items()})
     events = [json.loads(encodings.decode_string(raw)) for raw in collector.raws(EVENTS_TOPIC)]
     waves = {s: collector.count(waveform_topic(s, 'measured')) for s in SENSORS}
     return events, truth, waves
