@@ -47,6 +47,12 @@ EVENT_VERSION = 1
 #: Sample rate below which the contact (~4-5 ms) is not resolved for prediction.
 MIN_FIDELITY_RATE_HZ = 5000.0
 TRUTH_MATCH_S = 0.005
+#: ... or this many sample periods of the window's slowest sensor, if longer: a slow sensor's
+#: detected onset is good to a few samples only (at 500 Hz a zero-phase anti-alias filter
+#: spreads the pulse up to ~13 ms ahead of the contact); strokes are seconds apart. At most
+#: TRUTH_MATCH_MAX_S (a sensor claiming a wildly wrong rate must not widen it to seconds)
+TRUTH_MATCH_SAMPLES = 8
+TRUTH_MATCH_MAX_S = 0.05
 #: The synthetic impact of ``ImpactPipeline.warm_up``: relative speed (m/s) and sample rate (Hz).
 WARM_UP_SPEED_MPS = 30.0
 WARM_UP_RATE_HZ = 20000.0
@@ -175,13 +181,30 @@ class TruthIndex:
         return True
 
     def match(self, onset_ns: int, tolerance_s: float = TRUTH_MATCH_S) -> Optional[dict]:
-        """The stroke whose impact time is nearest ``onset_ns`` within tolerance."""
+        """The stroke whose impact time is nearest ``onset_ns`` within tolerance (s)."""
         best, best_dt = None, tolerance_s * 1e9
         for record in self._records:
             dt = abs(int(record['impact_time_ns']) - int(onset_ns))
             if dt <= best_dt:
                 best, best_dt = record, dt
         return best
+
+
+    def match_window(self, window) -> Optional[dict]:
+        """The stroke of a detected window (ImpactWindow or EarlyWindow): nearest its onset within
+        ``truth_tolerance_s``."""
+        return self.match(window.onset_ns, truth_tolerance_s(window))
+
+
+def truth_tolerance_s(window) -> float:
+    """How far (s) a detected onset may lie from its stroke's impact time: ``TRUTH_MATCH_S``, or
+    ``TRUTH_MATCH_SAMPLES`` periods of the window's slowest sensor if longer (at most
+    ``TRUTH_MATCH_MAX_S``)."""
+    windows = getattr(window, 'windows', None) or {}
+    rates = [w.sample_rate_hz for w in windows.values() if w is not None and w.sample_rate_hz]
+    if not rates:
+        return TRUTH_MATCH_S
+    return min(max(TRUTH_MATCH_S, TRUTH_MATCH_SAMPLES / min(rates)), TRUTH_MATCH_MAX_S)
 
 
 def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
@@ -511,7 +534,7 @@ def analyze_streams(pipeline: ImpactPipeline, streams, truth: Sequence[dict] = (
     for block in stream_blocks(streams, block_s):
         detector.push(block)
         for window in detector.poll():
-            results.append(pipeline.process(window, index.match(window.onset_ns)))
+            results.append(pipeline.process(window, index.match_window(window)))
     for window in detector.flush():
-        results.append(pipeline.process(window, index.match(window.onset_ns)))
+        results.append(pipeline.process(window, index.match_window(window)))
     return results

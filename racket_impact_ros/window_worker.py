@@ -177,7 +177,7 @@ class WindowWorker:
         while self._held:
             submitted, window = self._held[0]
             with self._truth_lock:
-                truth = self._truth.match(window.onset_ns)
+                truth = self._truth.match_window(window)
             waiting = time.monotonic() - submitted < self.truth_wait_s
             if truth is None and self.expect_truth and waiting and not force:
                 return
@@ -186,7 +186,7 @@ class WindowWorker:
 
     def _run_prepare(self, window: EarlyWindow) -> None:
         with self._truth_lock:
-            truth = self._truth.match(window.onset_ns)
+            truth = self._truth.match_window(window)
         try:
             prepared = self._prepare(window) if truth is None else self._prepare(window, truth)
         except Exception:  # noqa: BLE001 - the whole window is processed without it

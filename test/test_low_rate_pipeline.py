@@ -41,6 +41,9 @@ def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pi
         assert est['method'] == 'velocity_step'
         assert {'low_sample_rate', 'low_fidelity', 'location_from_prior'} <= set(event['flags'])
         assert 'no_prediction' not in event['flags'] and event['prediction'] is not None
+        # the truth index matched the stroke although the 500 Hz onset may be > 5 ms off
+        assert event['truth'] is not None and event['truth']['stroke_index'] == truth['stroke_index']
+        assert event['prediction_at_truth'] is not None
         assert event['prediction_sigma'] is not None
         racket_centre = pipeline.objects['racket'].face_centre_from_grip_end_m
         assert est['location_m'] == pytest.approx(racket_centre)
@@ -54,6 +57,7 @@ def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pi
 
 def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(pipeline):
     events, _ = _events(pipeline, 500.0)
+    assert max(abs(e['onset_ns'] - t['impact_time_ns']) for e, t in events) > 5e6   # beyond a 20 kHz match
     onset = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in events]) * 1e-9
     start = onset + np.array([e['estimate']['onset_shift_s'] for e, _ in events])
     assert np.sqrt(np.mean(start ** 2)) < 0.5 * np.sqrt(np.mean(onset ** 2))
@@ -82,3 +86,16 @@ def test_a_clipping_500_hz_grip_gets_no_prediction(pipeline):
     for r in results:
         assert r.event['prediction'] is None and 'no_prediction' in r.event['flags']
         assert 'saturated:grip' in r.event['estimate']['flags']
+
+
+def test_truth_tolerance_follows_the_slowest_sensor_within_bounds():
+    from types import SimpleNamespace as NS
+
+    from racket_impact_ros.pipeline import TRUTH_MATCH_MAX_S, TRUTH_MATCH_S, truth_tolerance_s
+
+    def window(*rates):
+        return NS(windows={f's{i}': NS(sample_rate_hz=r) for i, r in enumerate(rates)})
+    assert truth_tolerance_s(window(20000.0, 20000.0)) == TRUTH_MATCH_S
+    assert truth_tolerance_s(window(20000.0, 500.0)) == pytest.approx(0.016)     # 8 periods
+    assert truth_tolerance_s(window(20000.0, 20.0)) == TRUTH_MATCH_MAX_S       # a wildly wrong rate: capped
+    assert truth_tolerance_s(window(None)) == TRUTH_MATCH_S
