@@ -23,6 +23,7 @@ def test_500_hz_session_events_carry_a_flagged_prediction():
         assert {'low_sample_rate', 'low_fidelity', 'location_from_prior'} <= set(event['flags'])
         assert event['estimate']['method'] == 'velocity_step'
         assert event['prediction'] is not None and event['prediction_sigma'] is not None
+        assert event['truth'] is not None and event['prediction_at_truth'] is not None
     # each stroke's relative speed within 20 % (the step's RMS at 500 Hz is about 8 %)
     for record in truth:
         near = min(events, key=lambda e: abs(e['onset_ns'] + e['estimate']['onset_shift_s'] * 1e9
