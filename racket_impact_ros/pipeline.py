@@ -189,7 +189,6 @@ class TruthIndex:
                 best, best_dt = record, dt
         return best
 
-
     def match_window(self, window) -> Optional[dict]:
         """The stroke of a detected window (ImpactWindow or EarlyWindow): nearest its onset within
         ``truth_tolerance_s``."""
