@@ -141,12 +141,24 @@ def plateau_and_half_time(t_s: np.ndarray, velocity_mps: np.ndarray, start_s: fl
     return plateau, (float(fine[reached[0]]) if reached.size else math.nan)
 
 
+def has_gap(t_s: np.ndarray, t0_s: float, t1_s: float, period_s: float) -> bool:
+    """Whether samples are missing (a spacing above 1.5 periods) between t0_s and t1_s (s): a
+    pulse sample lost there takes its area with it."""
+    inside = (t_s >= t0_s) & (t_s <= t1_s)
+    idx = np.flatnonzero(inside)
+    if idx.size == 0:
+        return True
+    lo, hi = max(idx[0] - 1, 0), min(idx[-1] + 1, t_s.size - 1)
+    return bool(np.any(np.diff(t_s[lo:hi + 1]) > 1.5 * period_s))
+
+
 def measure_velocity_step(t_s: np.ndarray, accel_mps2: np.ndarray, half_rise_s: float, *,
                           window_s: Sequence[float] = DEFAULT_WINDOW_S, guard_s: float = 0.002,
                           iterations: int = 4) -> Optional[StepMeasurement]:
     """The velocity step of one impact from shock-axis samples (m/s^2) at times ``t_s`` (s,
     t = 0 the detector's onset), or None when the samples cannot hold it (fewer than two
-    before the contact, the window not covered, non-finite samples).
+    before the contact, the window not covered, samples missing between the baseline and the
+    window's end; non-finite samples are dropped first, so a NaN there counts as missing).
 
     half_rise_s: the model's half-rise time after contact start (s, ``VelocityStepModel``);
     guard_s: samples later than contact start - guard_s, or than the onset (t = 0), are not
@@ -169,6 +181,8 @@ def measure_velocity_step(t_s: np.ndarray, accel_mps2: np.ndarray, half_rise_s: 
         if not (math.isfinite(plateau) and math.isfinite(half_time)) or plateau == 0.0:
             return None
         start = half_time - half_rise_s
+    if has_gap(t, baseline_end, start + window_s[1], dt):
+        return None
     # the baseline's error integrates over the time from the baseline to the window (a slope
     # in velocity); white scatter of the samples themselves adds dt * sqrt(n) per window
     lever = start + 0.5 * (window_s[0] + window_s[1]) - float(np.mean(t[t < baseline_end]))

@@ -162,8 +162,15 @@ def test_clipped_too_short_or_empty_windows_give_no_estimate():
     assert 'insufficient_data' in est.estimate(t[short], a[short]).flags
     assert 'insufficient_data' in est.estimate(np.array([]), np.array([])).flags
     with_nan = a.copy()
-    with_nan[3] = np.nan
-    assert est.estimate(t, with_nan).ok                        # a lost sample is skipped
+    with_nan[1] = np.nan
+    assert est.estimate(t, with_nan).ok                        # a baseline sample lost: skipped
+    pulse = int(np.argmax(a))
+    for lost in (pulse, pulse + 8):                            # the pulse, the plateau window
+        keep = np.arange(t.size) != lost
+        assert 'insufficient_data' in est.estimate(t[keep], a[keep]).flags
+        with_nan = a.copy()
+        with_nan[lost] = np.nan
+        assert 'insufficient_data' in est.estimate(t, with_nan).flags
 
 
 def test_model_grid_checks():
