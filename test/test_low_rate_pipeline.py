@@ -21,20 +21,30 @@ def pipeline():
     return ImpactPipeline()
 
 
-def _events(pipeline, rate_hz, preset='default_lab'):
-    session = simulate_session(SessionPlan.from_preset(preset, seed=SEED, n_strokes=STROKES, sample_rate_hz=rate_hz,
-                                                       frame_hit_fraction=0.0))
+def _session(rate_hz: float):
+    return simulate_session(SessionPlan.from_preset('default_lab', seed=SEED, n_strokes=STROKES, sample_rate_hz=rate_hz,
+                                                    frame_hit_fraction=0.0))
+
+
+def _events(pipeline, rate_hz):
+    """(event, nearest stroke's truth) per event of the session at ``rate_hz``."""
+    session = _session(rate_hz)
     impacts = np.array([t['impact_time_ns'] for t in session.truth])
     out = []
     for result in analyze_streams(pipeline, session.streams, session.truth):
-        # the nearest stroke: at 500 Hz a detector onset can be further off than the truth index's 5 ms
+        # the nearest stroke, whatever the truth index matched
         nearest = session.truth[int(np.argmin(np.abs(impacts - result.event['onset_ns'])))]
         out.append((result.event, nearest))
-    return out, session
+    return out
 
 
-def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pipeline):
-    events, session = _events(pipeline, 500.0)
+@pytest.fixture(scope='module')
+def events_500(pipeline):
+    return _events(pipeline, 500.0)
+
+
+def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pipeline, events_500):
+    events = events_500
     assert sorted(t['stroke_index'] for _, t in events) == list(range(STROKES))
     for event, truth in events:
         est = event['estimate']
@@ -55,8 +65,8 @@ def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pi
         assert abs(start_ns - truth['impact_time_ns']) < 2.0e6
 
 
-def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(pipeline):
-    events, _ = _events(pipeline, 500.0)
+def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(events_500):
+    events = events_500
     assert max(abs(e['onset_ns'] - t['impact_time_ns']) for e, t in events) > 5e6   # beyond a 20 kHz match
     onset = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in events]) * 1e-9
     start = onset + np.array([e['estimate']['onset_shift_s'] for e, _ in events])
@@ -64,14 +74,13 @@ def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(pipeline):
 
 
 def test_20_khz_strokes_keep_the_inverse_fit(pipeline):
-    events, _ = _events(pipeline, 20000.0)
+    events = _events(pipeline, 20000.0)
     assert len(events) == STROKES
     assert all(e['estimate']['method'] != 'velocity_step' and 'low_fidelity' not in e['flags'] for e, _ in events)
 
 
 def test_a_clipping_500_hz_grip_gets_no_prediction(pipeline):
-    session = simulate_session(SessionPlan.from_preset('default_lab', seed=SEED, n_strokes=STROKES, sample_rate_hz=500.0,
-                                                       frame_hit_fraction=0.0))
+    session = _session(500.0)
     grip = session.streams['grip']
     # a range every stroke's grip pulse exceeds (the sampled peaks, from the samples themselves)
     peaks = [float(np.max(np.abs(grip.accel[np.abs(grip.times_ns - t['impact_time_ns']) < 20_000_000, 2])))
