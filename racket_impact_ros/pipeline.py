@@ -29,7 +29,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from racket_impact_ros import config, jsonutil
-from racket_impact_ros.model.bending_wave import WaveTravel
+from racket_impact_ros.model.bending_wave import NYQUIST_FRACTION, WaveTravel
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.model.properties import Racket, SensorLayout
 from racket_impact_ros.prediction_points import (PointValues, SigmaPlan, SigmaPoints, difference_point, prediction_at,
@@ -40,6 +40,7 @@ from racket_impact_ros.signal.inverse import Estimate, make_estimator
 from racket_impact_ros.signal.orientation import mounted_shock_axes
 from racket_impact_ros.signal.stamp_delay import stamp_delays_s
 from racket_impact_ros.signal.velocity_step import StepEstimator
+from racket_impact_ros.signal.window_math import sampled_band_limited
 from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
 
 EVENT_SCHEMA = 'racket_impact/event'
@@ -393,7 +394,7 @@ class ImpactPipeline:
         waveforms: Dict[str, Dict[str, np.ndarray]] = {}
         if estimate.ok:
             event['prediction'], event['prediction_sigma'] = early.prediction, early.prediction_sigma
-            predicted = self._predicted_waveforms(estimate, times)
+            predicted = self._predicted_waveforms(estimate, times, rates)
             for sensor in times:
                 waveforms[sensor] = {'t_s': times[sensor], 'measured': measured[sensor],
                                      'predicted': predicted[sensor]}
@@ -422,21 +423,35 @@ class ImpactPipeline:
             rates[sensor] = float(data.sample_rate_hz)
         return measured, times, rates
 
-    def _predicted_waveforms(self, estimate: Estimate, times: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    def _predicted_waveforms(self, estimate: Estimate, times: Dict[str, np.ndarray],
+                             rates: Dict[str, float]) -> Dict[str, np.ndarray]:
         """Predicted shock-axis accelerations (m/s^2) at the estimate, at each sensor's sample times
         (s after the detected onset): one forward-model call (it gives every sensor) per distinct
         time axis, so that sensors sampled together (one acquisition clock, the usual case) share
         one call on their uniform axis, which the model evaluates by recurrence
-        (``model.exponentials``) rather than one exponential per sample."""
+        (``model.exponentials``) rather than one exponential per sample. Below
+        ``MIN_FIDELITY_RATE_HZ`` the model is band-limited as the sensor samples it
+        (``_model_on_axis``)."""
         axes: List[np.ndarray] = []
         axis_of: Dict[str, int] = {}
         for sensor, t in times.items():
             axis_of[sensor] = next((i for i, a in enumerate(axes) if np.array_equal(a, t)), len(axes))
             if axis_of[sensor] == len(axes):
                 axes.append(t)
-        models = [self.predictor.waveforms(estimate.location_m, estimate.relative_speed_mps,
-                                           axis - estimate.onset_shift_s) for axis in axes]
+        slowest = [min(rates[s] for s, i in axis_of.items() if i == k) for k in range(len(axes))]
+        models = [self._model_on_axis(estimate, axis, rate) for axis, rate in zip(axes, slowest)]
         return {sensor: models[i][sensor] for sensor, i in axis_of.items()}
+
+    def _model_on_axis(self, estimate: Estimate, axis: np.ndarray, rate_hz: float) -> Dict[str, np.ndarray]:
+        """The forward model at the estimate on one time axis (s after the onset) of a sensor
+        sampling at ``rate_hz``: sampled directly, or, below ``MIN_FIDELITY_RATE_HZ``, low-passed
+        first to the band a sampled sensor passes (``NYQUIST_FRACTION`` of its rate), so that it
+        compares with what such a sensor records rather than with the model's aliases."""
+        t = axis - estimate.onset_shift_s
+        x, v = estimate.location_m, estimate.relative_speed_mps
+        if not 0.0 < rate_hz < MIN_FIDELITY_RATE_HZ or axis.size < 2:
+            return self.predictor.waveforms(x, v, t)
+        return sampled_band_limited(lambda tt: self.predictor.waveforms(x, v, tt), t, rate_hz, NYQUIST_FRACTION)
 
     @staticmethod
     def _detection_json(window: ImpactWindow, rates: Dict[str, float]) -> dict:

@@ -26,21 +26,30 @@ def _session(rate_hz: float):
                                                     frame_hit_fraction=0.0))
 
 
-def _events(pipeline, rate_hz):
-    """(event, nearest stroke's truth) per event of the session at ``rate_hz``."""
+def _results(pipeline, rate_hz):
+    """(result, nearest stroke's truth) per event of the session at ``rate_hz``."""
     session = _session(rate_hz)
     impacts = np.array([t['impact_time_ns'] for t in session.truth])
     out = []
     for result in analyze_streams(pipeline, session.streams, session.truth):
         # the nearest stroke, whatever the truth index matched
         nearest = session.truth[int(np.argmin(np.abs(impacts - result.event['onset_ns'])))]
-        out.append((result.event, nearest))
+        out.append((result, nearest))
     return out
 
 
+def _events(pipeline, rate_hz):
+    return [(result.event, truth) for result, truth in _results(pipeline, rate_hz)]
+
+
 @pytest.fixture(scope='module')
-def events_500(pipeline):
-    return _events(pipeline, 500.0)
+def results_500(pipeline):
+    return _results(pipeline, 500.0)
+
+
+@pytest.fixture(scope='module')
+def events_500(results_500):
+    return [(result.event, truth) for result, truth in results_500]
 
 
 def test_500_hz_strokes_get_a_flagged_velocity_step_estimate_and_a_prediction(pipeline, events_500):
@@ -71,6 +80,27 @@ def test_the_contact_start_is_closer_than_the_500_hz_detector_onset(events_500):
     onset = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in events]) * 1e-9
     start = onset + np.array([e['estimate']['onset_shift_s'] for e, _ in events])
     assert np.sqrt(np.mean(start ** 2)) < 0.5 * np.sqrt(np.mean(onset ** 2))
+
+
+def test_500_hz_predicted_waveforms_are_the_model_band_limited_as_sampled(pipeline, results_500):
+    """The published prediction keeps the model's velocity step (its area) but not its content
+    above the sensor's band, and so follows the measured grip better than the model sampled
+    directly, which folds the frame's modes into the samples."""
+    direct_corr, published_corr = [], []
+    for result, _ in results_500:
+        est = result.event['estimate']
+        wave = result.waveforms['grip']
+        t = np.asarray(wave['t_s'])
+        fine = np.arange(t[0], t[-1], 1.0 / 50_000.0)
+        model = lambda tt: pipeline.predictor.waveforms(est['location_m'], est['relative_speed_mps'],  # noqa: E731
+                                                        tt - est['onset_shift_s'])['grip']
+        area = float(np.trapezoid(model(fine), fine))
+        assert np.trapezoid(wave['predicted'], t) == pytest.approx(area, rel=0.03)
+        direct = model(t)
+        direct_corr.append(np.corrcoef(direct, wave['measured'])[0, 1])
+        published_corr.append(np.corrcoef(wave['predicted'], wave['measured'])[0, 1])
+        assert np.max(np.abs(wave['predicted'])) < np.max(np.abs(model(fine)))
+    assert np.median(published_corr) > np.median(direct_corr)
 
 
 def test_20_khz_strokes_keep_the_inverse_fit(pipeline):

@@ -4,7 +4,7 @@ disk), the zero-phase low-pass. No ROS imports."""
 from __future__ import annotations
 
 import math
-from typing import Any, List, Tuple
+from typing import Any, Callable, Dict, List, Tuple
 
 import numpy as np
 import scipy.signal as sps
@@ -71,6 +71,23 @@ def clipped_samples(a: np.ndarray, good: np.ndarray, saturation_run: int) -> np.
         if abs(extreme - med) >= 5.0 * spread:
             out |= at
     return out
+
+
+def sampled_band_limited(model: Callable[[np.ndarray], Dict[str, np.ndarray]], t_s: np.ndarray, rate_hz: float,
+                         pass_fraction: float, order: int = 4, oversampling: int = 40,
+                         pad_s: float = 0.05) -> Dict[str, np.ndarray]:
+    """A continuous-time model's outputs as a sensor sampling at ``rate_hz`` records them:
+    ``model(t) -> {name: values}`` (t in s) evaluated ``oversampling`` times finer than the
+    rate over ``t_s`` padded by ``pad_s`` (s) either side, low-passed (zero-phase Butterworth
+    of ``order``, cut-off ``pass_fraction`` x rate; unit gain at DC keeps a pulse's area),
+    then interpolated at ``t_s`` (s). Sampling the model directly would fold its content
+    above the band (frame modes of several hundred Hz at 500 Hz) into the samples."""
+    t = np.asarray(t_s, dtype=np.float64)
+    fine_rate = oversampling * float(rate_hz)
+    fine = np.arange(t[0] - pad_s, t[-1] + pad_s, 1.0 / fine_rate)
+    sos = sps.butter(int(order), pass_fraction * float(rate_hz), fs=fine_rate, output='sos')
+    return {name: np.interp(t, fine, sps.sosfiltfilt(sos, np.asarray(values, dtype=np.float64)))
+            for name, values in model(fine).items()}
 
 
 @njit(cache=True, nogil=True)
