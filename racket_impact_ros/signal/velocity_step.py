@@ -171,7 +171,7 @@ def measure_velocity_step(t_s: np.ndarray, accel_mps2: np.ndarray, half_rise_s: 
         return None
     dt = float(np.median(np.diff(t)))
     fine_step = min(dt / 8.0, 1.0e-4)
-    start, plateau, velocity, scatter, n_pre = 0.0, math.nan, None, math.nan, 0
+    start, plateau, scatter, n_pre = 0.0, math.nan, math.nan, 0
     for _ in range(max(int(iterations), 1)):
         baseline_end = min(0.0, start - guard_s)
         velocity, scatter, n_pre = velocity_curve(t, a, baseline_end)
@@ -231,32 +231,24 @@ class VelocityStepModel:
         dV = v k(x, v) solved along the speed grid (linear in the step between nodes,
         extrapolated with the end node's k outside it)."""
         steps = self.step_per_speed * self.speeds_mps[None, :]
-        out = np.empty(self.locations_m.size)
-        for i in range(self.locations_m.size):
-            row = steps[i]
-            if step_mps <= row[0]:
-                out[i] = step_mps / self.step_per_speed[i, 0]
-            elif step_mps >= row[-1]:
-                out[i] = step_mps / self.step_per_speed[i, -1]
-            else:
-                out[i] = float(np.interp(step_mps, row, self.speeds_mps))
+        out = np.array([np.interp(step_mps, row, self.speeds_mps) for row in steps])
+        below, above = step_mps <= steps[:, 0], step_mps >= steps[:, -1]
+        out[below] = step_mps / self.step_per_speed[below, 0]
+        out[above] = step_mps / self.step_per_speed[above, -1]
         return out
 
     def speed(self, measurement: StepMeasurement, location_m: float, location_sigma_m: float) -> StepSpeed:
         """Relative speed (m/s) from a measured step, for an impact at ``location_m`` +-
         ``location_sigma_m`` (m; normal prior truncated to the grid; sigma 0: that location)."""
         v_x = self.speeds_at(measurement.velocity_step_mps)
-        if location_sigma_m > 0:
-            w = np.exp(-0.5 * ((self.locations_m - location_m) / location_sigma_m) ** 2)
-        else:
-            w = np.zeros(self.locations_m.size)
-        if not np.any(w > 1e-12):
-            v = float(np.interp(location_m, self.locations_m, v_x))
-            spread = 0.0
-        else:
+        w = np.exp(-0.5 * ((self.locations_m - location_m) / location_sigma_m) ** 2) if location_sigma_m > 0 \
+            else np.zeros(self.locations_m.size)
+        if np.any(w > 1e-12):
             w = w / w.sum()
             v = float(w @ v_x)
             spread = float(np.sqrt(max(w @ (v_x - v) ** 2, 0.0)))
+        else:       # sigma 0, or a prior off the grid: the speed at that location
+            v, spread = float(np.interp(location_m, self.locations_m, v_x)), 0.0
         k = measurement.velocity_step_mps / v if v else math.nan
         sigma = math.hypot(spread, measurement.sigma_mps / k) if k else math.nan
         return StepSpeed(v, sigma, self.half_rise_at(location_m, v))
