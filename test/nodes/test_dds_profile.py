@@ -107,3 +107,10 @@ def test_single_samples_are_acknowledged_promptly_with_the_profile(profile):
         assert acked == ['True'] * 3
     else:
         assert 'False' in acked
+
+
+def test_the_test_process_feeds_use_the_profile():
+    """test/conftest.py gives this process's publishers (the tests' sensor feeds) the profile;
+    a profile file of the user's own, set before the run, is kept instead."""
+    files = [os.environ.get(name) for name in PROFILE_VARIABLES if os.environ.get(name)]
+    assert files, 'no Fast DDS profile file set for the test process'
