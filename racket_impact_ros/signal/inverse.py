@@ -207,7 +207,10 @@ Method (and why)
 Flags (``Estimate.flags``; the caller's ``flags`` are passed through first):
 ``at_bound`` (location or speed on a bound), ``shift_at_bound``,
 ``ill_conditioned`` (a parameter unconstrained, near-degenerate, or its sigma
-a large part of its range), ``multimodal``, ``low_sample_rate`` (a sensor
+from the fit alone a large part of its range: no prediction), ``wide_uncertainty``
+(the fit alone is well conditioned, but with the consistency check's systematic
+term the location sigma exceeds a quarter of the location range or the speed
+sigma a quarter of the speed: the estimate stands, with that sigma), ``multimodal``, ``low_sample_rate`` (a sensor
 below ``min_sample_rate_hz`` or too slow for the common low-pass),
 ``short_window`` (a window ends before ``window_post_s``), ``nan_samples``,
 ``missing_sensor:<name>`` / ``unusable_sensor:<name>``, ``unsorted_times``,
@@ -1337,6 +1340,12 @@ class ImpactEstimator:
                 flags.append('modal_location_shift_off_prior')
         return out
 
+    @staticmethod
+    def _wide(sig: np.ndarray, theta: np.ndarray, span_m: float) -> bool:
+        """A location sigma (m) above a quarter of the location range ``span_m`` (m), or a speed
+        sigma (m/s) above a quarter of the speed theta[1] (m/s)."""
+        return bool(sig[0] > 0.25 * span_m or sig[1] > 0.25 * theta[1])
+
     def _covariance(self, preps: List[_Prep], theta: np.ndarray, stats, model_error: bool = True,
                     unfitted: float = math.nan) -> tuple:
         """Covariance over every free parameter (data + nuisance priors; ``unfitted`` for the
@@ -1459,9 +1468,11 @@ class ImpactEstimator:
             flags.append('at_bound')
         if self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3):
             flags.append('shift_at_bound')
-        if singular or cond > 1e10 or not np.all(np.isfinite(sig[:2])) or sig[0] > 0.25 * span_x \
-                or sig[1] > 0.25 * theta[1]:
+        stat_sig = np.sqrt(np.diag(statistical)[:2])
+        if singular or cond > 1e10 or not np.all(np.isfinite(sig[:2])) or self._wide(stat_sig, theta, span_x):
             flags.append('ill_conditioned')
+        elif self._wide(sig, theta, span_x):
+            flags.append('wide_uncertainty')   # the fit is fine; the sensors' disagreement widens it
         converged = bool(res.success and res.status > 0 and np.all(np.isfinite(theta)))
         if not converged:
             flags.append('not_converged')

@@ -10,18 +10,29 @@ from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
 
 @pytest.fixture(scope='module')
-def errors():
-    """(location error m, relative speed error, true location m) of every matched string hit."""
+def string_hits():
+    """The event record of every matched string hit."""
     pipeline = ImpactPipeline()
-    rows = []
+    events = []
     for seed in (21, 22):
         session = simulate_session(SessionPlan.from_preset('default_lab', n_strokes=24, seed=seed))
         for result in analyze_streams(pipeline, session.streams, session.truth):
-            truth, estimate = result.event.get('truth'), result.event['estimate']
-            if truth is None or truth['frame_hit'] or estimate.get('location_m') is None:
-                continue
-            x, v = truth['location_from_grip_end_m'], truth['relative_speed_mps']
-            rows.append((estimate['location_m'] - x, (estimate['relative_speed_mps'] - v) / v, x))
+            truth = result.event.get('truth')
+            if truth is not None and not truth['frame_hit']:
+                events.append(result.event)
+    return events
+
+
+@pytest.fixture(scope='module')
+def errors(string_hits):
+    """(location error m, relative speed error, true location m) of every estimated string hit."""
+    rows = []
+    for event in string_hits:
+        truth, estimate = event['truth'], event['estimate']
+        if estimate.get('location_m') is None:
+            continue
+        x, v = truth['location_from_grip_end_m'], truth['relative_speed_mps']
+        rows.append((estimate['location_m'] - x, (estimate['relative_speed_mps'] - v) / v, x))
     return np.array(rows)
 
 
@@ -38,3 +49,21 @@ def test_no_estimate_is_far_off_on_string_hits(errors):
     """No hit on the strings estimated on the far side of the face (the first mode's face
     node splits the face in two: a wrong side costs 50-180 mm)."""
     assert np.max(np.abs(errors[:, 0])) < 0.05
+
+
+def test_every_string_hit_is_predicted(string_hits):
+    """Hits towards the face's ends, where the grip alone and the wrist alone disagree, get a
+    wide but finite sigma from the consistency check: flagged ``wide_uncertainty`` and still
+    predicted (they were flagged ``ill_conditioned`` and left without a prediction), their
+    sigma stating the error."""
+    assert all(event['prediction'] is not None for event in string_hits), \
+        [event['estimate']['flags'] for event in string_hits if event['prediction'] is None]
+    wide = [event for event in string_hits if 'wide_uncertainty' in event['flags']]
+    assert wide                                   # some hits near the ends of the face
+    for event in wide:
+        estimate, truth = event['estimate'], event['truth']
+        assert 'ill_conditioned' not in event['flags']
+        assert abs(estimate['location_m'] - truth['location_from_grip_end_m']) < 2 * estimate['location_sigma_m']
+        sigma_v = estimate['relative_speed_sigma_mps']
+        assert abs(estimate['relative_speed_mps'] - truth['relative_speed_mps']) < 2 * sigma_v
+        assert event['prediction_sigma'] is not None
