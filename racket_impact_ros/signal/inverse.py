@@ -207,10 +207,11 @@ Method (and why)
 Flags (``Estimate.flags``; the caller's ``flags`` are passed through first):
 ``at_bound`` (location or speed on a bound), ``shift_at_bound``,
 ``ill_conditioned`` (a parameter unconstrained, near-degenerate, or its sigma
-from the fit alone a large part of its range: no prediction), ``wide_uncertainty``
-(the fit alone is well conditioned, but with the consistency check's systematic
-term the location sigma exceeds a quarter of the location range or the speed
-sigma a quarter of the speed: the estimate stands, with that sigma), ``multimodal``, ``low_sample_rate`` (a sensor
+from the fit alone a large part of its range, or a wide sigma with a parameter at
+its bound: no prediction), ``wide_uncertainty`` (the fit alone is well
+conditioned and nothing is at a bound, but with the consistency check's
+systematic term the location sigma exceeds a quarter of the location range or
+the speed sigma a quarter of the speed: the estimate stands, with that sigma), ``multimodal``, ``low_sample_rate`` (a sensor
 below ``min_sample_rate_hz`` or too slow for the common low-pass),
 ``short_window`` (a window ends before ``window_post_s``), ``nan_samples``,
 ``missing_sensor:<name>`` / ``unusable_sensor:<name>``, ``unsorted_times``,
@@ -305,6 +306,32 @@ class _Prep:
     noise: float         # noise sigma after the low-pass (m/s^2), nan if unknown
     signal_rms: float    # rms of y after onset
     lag_step: int = 1
+
+
+
+#: a location sigma above this fraction of the location range, or a speed sigma above this
+#: fraction of the speed, is wide
+WIDE_SIGMA_FRACTION = 0.25
+
+
+def conditioning_flag(degenerate: bool, sigma: np.ndarray, statistical_sigma: np.ndarray, speed_mps: float,
+                      span_m: float, pinned: bool) -> Optional[str]:
+    """'ill_conditioned', 'wide_uncertainty' or None for a fit's (location m, speed m/s) sigmas.
+
+    degenerate: the information matrix is singular or nearly so; sigma: with the consistency
+    check's systematic term; statistical_sigma: from the fit alone; span_m: the location
+    range (m); pinned: the location, speed or onset shift is at its bound.
+    ill_conditioned (no prediction): degenerate, a sigma not finite, the fit alone wide, or
+    wide with a parameter pinned (a pinned parameter has no share in the covariance, so the
+    sigma understates what is unknown). wide_uncertainty: only the systematic term makes it
+    wide (the sensors disagree; the estimate stands, with that sigma).
+    """
+    def wide(s: np.ndarray) -> bool:
+        return bool(s[0] > WIDE_SIGMA_FRACTION * span_m or s[1] > WIDE_SIGMA_FRACTION * speed_mps)
+
+    if degenerate or not np.all(np.isfinite(sigma)) or wide(statistical_sigma) or (pinned and wide(sigma)):
+        return 'ill_conditioned'
+    return 'wide_uncertainty' if wide(sigma) else None
 
 
 class ImpactEstimator:
@@ -1340,12 +1367,6 @@ class ImpactEstimator:
                 flags.append('modal_location_shift_off_prior')
         return out
 
-    @staticmethod
-    def _wide(sig: np.ndarray, theta: np.ndarray, span_m: float) -> bool:
-        """A location sigma (m) above a quarter of the location range ``span_m`` (m), or a speed
-        sigma (m/s) above a quarter of the speed theta[1] (m/s)."""
-        return bool(sig[0] > 0.25 * span_m or sig[1] > 0.25 * theta[1])
-
     def _covariance(self, preps: List[_Prep], theta: np.ndarray, stats, model_error: bool = True,
                     unfitted: float = math.nan) -> tuple:
         """Covariance over every free parameter (data + nuisance priors; ``unfitted`` for the
@@ -1468,11 +1489,11 @@ class ImpactEstimator:
             flags.append('at_bound')
         if self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3):
             flags.append('shift_at_bound')
-        stat_sig = np.sqrt(np.diag(statistical)[:2])
-        if singular or cond > 1e10 or not np.all(np.isfinite(sig[:2])) or self._wide(stat_sig, theta, span_x):
-            flags.append('ill_conditioned')
-        elif self._wide(sig, theta, span_x):
-            flags.append('wide_uncertainty')   # the fit is fine; the sensors' disagreement widens it
+        conditioning = conditioning_flag(singular or cond > 1e10, sig[:2], np.sqrt(np.diag(statistical)[:2]),
+                                         float(theta[1]), span_x,
+                                         pinned='at_bound' in flags or 'shift_at_bound' in flags)
+        if conditioning:
+            flags.append(conditioning)
         converged = bool(res.success and res.status > 0 and np.all(np.isfinite(theta)))
         if not converged:
             flags.append('not_converged')

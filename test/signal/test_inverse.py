@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import inverse_synth as S  # noqa: E402
 
-from racket_impact_ros.signal.inverse import Estimate, ImpactEstimator  # noqa: E402
+from racket_impact_ros.signal.inverse import Estimate, ImpactEstimator, conditioning_flag  # noqa: E402
 
 
 #: the nuisance parameters off (the data come from the model itself) and the
@@ -105,6 +105,29 @@ def test_location_without_information_is_ill_conditioned():
     assert 'ill_conditioned' in e.flags
     assert not e.ok
     assert not (e.location_sigma_m < 0.05)    # inf or huge, never a small number
+
+
+@pytest.mark.parametrize('degenerate, sigma, statistical, pinned, expected', [
+    (False, (0.020, 2.0), (0.020, 2.0), False, None),                    # an ordinary fit
+    (False, (0.080, 2.0), (0.025, 2.0), False, 'wide_uncertainty'),      # the sensors disagree on location
+    (False, (0.020, 9.0), (0.020, 3.0), False, 'wide_uncertainty'),      # ... on speed (9 > 30 / 4)
+    (False, (0.080, 2.0), (0.080, 2.0), False, 'ill_conditioned'),       # the fit alone is that wide
+    (False, (0.080, 2.0), (0.025, 2.0), True, 'ill_conditioned'),        # wide with a parameter at a bound
+    (False, (0.020, 2.0), (0.020, 2.0), True, None),                     # at a bound, narrow: at_bound says it
+    (True, (0.020, 2.0), (0.020, 2.0), False, 'ill_conditioned'),        # singular information
+    (False, (math.inf, 2.0), (0.020, 2.0), False, 'ill_conditioned'),    # a sigma not finite
+])
+def test_conditioning_flag(degenerate, sigma, statistical, pinned, expected):
+    """Location range 0.24 m (wide above 60 mm), speed 30 m/s (wide above 7.5 m/s)."""
+    assert conditioning_flag(degenerate, np.array(sigma), np.array(statistical), 30.0, 0.24, pinned) == expected
+
+
+def test_wide_uncertainty_is_predicted_and_ill_conditioned_is_not():
+    base = dict(location_m=0.55, location_sigma_m=0.08, relative_speed_mps=30.0, relative_speed_sigma_mps=2.0,
+                onset_shift_s=0.0, onset_shift_sigma_s=1e-4, residual_rms_mps2={}, covariance=np.eye(3),
+                converged=True, n_evaluations=10, method='test')
+    assert Estimate(**base, flags=('wide_uncertainty',)).ok
+    assert not Estimate(**base, flags=('ill_conditioned',)).ok
 
 
 def test_symmetric_model_flagged_multimodal():
