@@ -86,8 +86,7 @@ def run_session(job):
             return math.nan if e.get(k) is None else float(e[k])
         ex, sx, ev_, sv = val('location_m'), val('location_sigma_m'), val('relative_speed_mps'), \
             val('relative_speed_sigma_mps')
-        ok = ('ill_conditioned' not in e['flags'] and 'not_converged' not in e['flags']
-              and 'insufficient_data' not in e['flags'] and math.isfinite(ex) and math.isfinite(ev_))
+        ok = ev['prediction'] is not None and math.isfinite(ex) and math.isfinite(ev_)   # the pipeline's Estimate.ok
         rows.append(dict(preset=preset, seed=seed, truth=True, frame=bool(tr['frame_hit']), x=x, v=v,
                          dx=ex - x, dv=(ev_ - v) / v, zx=(ex - x) / sx if sx and sx > 0 else math.nan,
                          zv=(ev_ - v) / sv if sv and sv > 0 else math.nan, sx=sx, sv=sv / v if v else math.nan,

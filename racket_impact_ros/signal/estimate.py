@@ -45,10 +45,22 @@ class Estimate:
 
     @property
     def ok(self) -> bool:
-        """Converged, finite, and none of the flags that make the numbers unusable."""
+        """Converged, finite, none of the flags that make the numbers unusable, and no sensor
+        both clipped and badly explained (``clipped_misfit``)."""
         bad = {'insufficient_data', 'not_converged', 'ill_conditioned'}
         return (self.converged and math.isfinite(self.location_m) and math.isfinite(self.relative_speed_mps)
-                and not bad.intersection(self.flags))
+                and not bad.intersection(self.flags) and not self.clipped_misfit)
+
+    @property
+    def clipped_misfit(self) -> Tuple[str, ...]:
+        """Sensors flagged both ``saturated:<s>`` and ``high_residual:<s>``: the model explains
+        less than half of what is left of a clipped sensor's signal. Each clipped run hides an
+        area the fit takes as a free velocity step, and with the rest unexplained the fit
+        settles where its covariance does not show how wrong it is (the ``noisy`` preset,
+        seeds 1-8: all 5 such string hits 5.6-76 sigma off in location, +17 to +109 % in
+        speed), so no prediction is made from it."""
+        sensors = [f.split(':', 1)[1] for f in self.flags if f.startswith('saturated:')]
+        return tuple(s for s in sensors if f'high_residual:{s}' in self.flags)
 
     def to_dict(self) -> Dict[str, Any]:
         """JSON-friendly dict (NaN/inf become None)."""

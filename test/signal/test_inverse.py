@@ -122,12 +122,24 @@ def test_conditioning_flag(degenerate, sigma, statistical, pinned, expected):
     assert conditioning_flag(degenerate, np.array(sigma), np.array(statistical), 30.0, 0.24, pinned) == expected
 
 
+def _flagged(*flags: str) -> Estimate:
+    """A converged estimate at the face centre with these flags."""
+    return Estimate(location_m=0.55, location_sigma_m=0.01, relative_speed_mps=30.0, relative_speed_sigma_mps=2.0,
+                    onset_shift_s=0.0, onset_shift_sigma_s=1e-4, residual_rms_mps2={}, covariance=np.eye(3),
+                    converged=True, n_evaluations=10, method='test', flags=flags)
+
+
 def test_wide_uncertainty_is_predicted_and_ill_conditioned_is_not():
-    base = dict(location_m=0.55, location_sigma_m=0.08, relative_speed_mps=30.0, relative_speed_sigma_mps=2.0,
-                onset_shift_s=0.0, onset_shift_sigma_s=1e-4, residual_rms_mps2={}, covariance=np.eye(3),
-                converged=True, n_evaluations=10, method='test')
-    assert Estimate(**base, flags=('wide_uncertainty',)).ok
-    assert not Estimate(**base, flags=('ill_conditioned',)).ok
+    assert _flagged('wide_uncertainty').ok
+    assert not _flagged('ill_conditioned').ok
+
+
+def test_a_clipped_sensor_the_model_misfits_gives_no_prediction():
+    misfit = _flagged('saturated:grip', 'high_residual', 'high_residual:grip')
+    assert misfit.clipped_misfit == ('grip',) and not misfit.ok
+    # clipped but explained, or misfit but not clipped (the simulated wrist, always): kept
+    assert _flagged('saturated:grip', 'high_residual', 'high_residual:wrist').ok
+    assert _flagged('saturated:wrist', 'high_residual:grip').ok
 
 
 def test_symmetric_model_flagged_multimodal():

@@ -67,3 +67,29 @@ def test_every_string_hit_is_predicted(string_hits):
         sigma_v = estimate['relative_speed_sigma_mps']
         assert abs(estimate['relative_speed_mps'] - truth['relative_speed_mps']) < 2 * sigma_v
         assert event['prediction_sigma'] is not None
+
+
+def test_no_prediction_from_a_clipped_sensor_the_model_misfits():
+    """The ``noisy`` preset's 50 g grip clips on every hit. Where the model also explains less
+    than half of what is left of it (``saturated:grip`` and ``high_residual:grip``), the fit
+    settled far off with a small sigma (seed 7: 10.9 mm off at 0.34 mm sigma, +34 % in speed;
+    seed 8: 76 sigma off in location, +89 % in speed) and the event carried that prediction.
+    Every prediction made on these sessions must state its error within 3 sigma, and the
+    withheld misfits are there."""
+    pipeline = ImpactPipeline()
+    withheld = 0
+    for seed in (7, 8):
+        session = simulate_session(SessionPlan.from_preset('noisy', n_strokes=24, seed=seed))
+        for result in analyze_streams(pipeline, session.streams, session.truth):
+            event, truth = result.event, result.event.get('truth')
+            if truth is None:
+                continue
+            estimate = event['estimate']
+            if event['prediction'] is not None:
+                assert abs(estimate['location_m'] - truth['location_from_grip_end_m']) < 3 * estimate['location_sigma_m']
+                v = truth['relative_speed_mps']
+                assert abs(estimate['relative_speed_mps'] - v) < 3 * estimate['relative_speed_sigma_mps']
+            elif {'saturated:grip', 'high_residual:grip'} <= set(event['flags']) \
+                    and 'ill_conditioned' not in event['flags'] and 'not_converged' not in event['flags']:
+                withheld += 1
+    assert withheld >= 2
