@@ -211,7 +211,8 @@ from the fit alone a large part of its range, or a wide sigma with a parameter a
 its bound: no prediction), ``wide_uncertainty`` (the fit alone is well
 conditioned and nothing is at a bound, but with the consistency check's
 systematic term the location sigma exceeds a quarter of the location range or
-the speed sigma a quarter of the speed: the estimate stands, with that sigma), ``multimodal``, ``low_sample_rate`` (a sensor
+the speed sigma a quarter of the speed: the estimate stands, with that sigma;
+``conditioning_flag``), ``multimodal``, ``low_sample_rate`` (a sensor
 below ``min_sample_rate_hz`` or too slow for the common low-pass),
 ``short_window`` (a window ends before ``window_post_s``), ``nan_samples``,
 ``missing_sensor:<name>`` / ``unusable_sensor:<name>``, ``unsorted_times``,
@@ -306,7 +307,6 @@ class _Prep:
     noise: float         # noise sigma after the low-pass (m/s^2), nan if unknown
     signal_rms: float    # rms of y after onset
     lag_step: int = 1
-
 
 
 #: a location sigma above this fraction of the location range, or a speed sigma above this
