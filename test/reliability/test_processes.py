@@ -36,17 +36,26 @@ STOP_BOUND_S = 2.0
 START_TIMEOUT_S = 180.0
 #: After a (re)start the detector needs its noise floor (floor_window_s = 1 s) before it can trigger.
 WARMUP_S = 1.5
-#: Strokes of the kill-and-restart session (2-4 s apart at real time: about 30 s).
-N_STROKES = 9
+#: Most strokes of the kill-and-restart session (2-4 s apart at real time). The stream is
+#: stopped once the restarted node has reported two strokes after its first diagnostics, so a
+#: slow restart (22-29 s on 2026-12-21, where a 9-stroke session of about 30 s had ended
+#: before it) still leaves strokes after it.
+N_STROKES = 40
+#: After the last stroke a window needs, of the session's own data: the post-trigger window
+#: and the detector's wait for it (s).
+WINDOW_TAIL_S = 0.2
 
 
-def _wall_offset_ns(recording) -> float:
-    """Median (bag receive time - header stamp) of the recorded grip blocks: session -> wall clock."""
-    diffs = []
+def _grip_clock(recording) -> tuple:
+    """(median of bag receive time - last sample stamp of the recorded grip blocks, i.e. session
+    -> wall clock, ns; the last recorded grip sample's stamp, ns)."""
+    diffs, last = [], None
     for _topic, _type, received, raw in recording.iter_raw([SENSOR_TOPICS['grip']]):
         blk = encodings.decode_block(raw, 'grip')
-        diffs.append(received - (blk.stamp_ns + float(blk.t_offset_s[-1]) * 1e9))
-    return float(np.median(diffs))
+        end = blk.stamp_ns + float(blk.t_offset_s[-1]) * 1e9
+        diffs.append(received - end)
+        last = end if last is None else max(last, end)
+    return float(np.median(diffs)), last
 
 
 def _recorded(recording, topic):
@@ -55,7 +64,9 @@ def _recorded(recording, topic):
 
 def test_kill_9_impact_predictor_and_restart(tmp_path):
     """kill -9 of impact_predictor between strokes, restart: it resumes; the recording holds every
-    stroke outside the down time once, and the strokes it lacks all fall in the down time."""
+    stroke outside the down time once, and the strokes it lacks all fall in the down time. The
+    session runs until the restarted node has reported two strokes; the strokes checked are those
+    the stream sent in full."""
     rec_dir = tmp_path / 'rec'
     collector = Collector({EVENTS_TOPIC: String, TRUTH_TOPIC: String, DIAGNOSTICS_TOPIC: DiagnosticArray})
     report = NodeProcess('shock_report', {'record_dir': str(rec_dir), 'record_segment_s': 3.0})
@@ -75,7 +86,11 @@ def test_kill_9_impact_predictor_and_restart(tmp_path):
         restarted = NodeProcess('impact_predictor')
         assert collector.wait_for(lambda: collector.count(DIAGNOSTICS_TOPIC) > n_diag, START_TIMEOUT_S)
         ready_at = time.time_ns()
-        assert stream.wait(120) == 0
+        events_at_ready = collector.count(EVENTS_TOPIC)
+        assert collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= events_at_ready + 2
+                                  or stream.proc.poll() is not None, START_TIMEOUT_S)
+        stream_code, _, stream_err = stream.stop()
+        assert stream_code == 0, stream_err
         collector.wait_for(lambda: False, 3.0)      # last window, idle flush, reports
         assert restarted.proc.poll() is None
     finally:
@@ -87,14 +102,17 @@ def test_kill_9_impact_predictor_and_restart(tmp_path):
     assert report_code == 0, report_err
     with read_segments(rec_dir) as recording:
         events = _recorded(recording, EVENTS_TOPIC)
-        offset = _wall_offset_ns(recording)
+        offset, last_sample = _grip_clock(recording)
         recorded_truth = _recorded(recording, TRUTH_TOPIC)
     # truth as recorded and as seen here (either may have matched the stream a moment late)
     by_index = {r['stroke_index']: r for r in recorded_truth}
     by_index.update({r['stroke_index']: r for r in
                      (json.loads(encodings.decode_string(raw)) for raw in collector.raws(TRUTH_TOPIC))})
-    truth = [by_index[i] for i in sorted(by_index)]
-    assert len(truth) == N_STROKES
+    assert sorted(by_index) == list(range(len(by_index)))
+    # the strokes whose windows the stream sent in full before it was stopped
+    truth = [by_index[i] for i in sorted(by_index)
+             if by_index[i]['impact_time_ns'] + WINDOW_TAIL_S * 1e9 <= last_sample]
+    assert len(truth) >= 3
     seen = {(e['impact_id'], e['onset_ns']) for e in
             (json.loads(encodings.decode_string(raw)) for raw in collector.raws(EVENTS_TOPIC))}
     recorded = {(e['impact_id'], e['onset_ns']) for e in events}
