@@ -37,13 +37,16 @@ START_TIMEOUT_S = 180.0
 #: After a (re)start the detector needs its noise floor (floor_window_s = 1 s) before it can trigger.
 WARMUP_S = 1.5
 #: Most strokes of the kill-and-restart session (2-4 s apart at real time). The stream is
-#: stopped once the restarted node has reported two strokes after its first diagnostics, so a
+#: stopped once the restarted node has reported a stroke that came after its warm-up, so a
 #: slow restart (22-29 s on 2026-12-21, where a 9-stroke session of about 30 s had ended
 #: before it) still leaves strokes after it.
 N_STROKES = 40
 #: After the last stroke a window needs, of the session's own data: the post-trigger window
 #: and the detector's wait for it (s).
 WINDOW_TAIL_S = 0.2
+#: The stream runs on this long after the restarted node's first stroke past its warm-up, so
+#: that stroke's whole window is in the recording (s).
+STREAM_TAIL_S = 1.0
 
 
 def _grip_clock(recording) -> tuple:
@@ -58,6 +61,16 @@ def _grip_clock(recording) -> tuple:
     return float(np.median(diffs)), last
 
 
+def _reported_from(collector: Collector, first_index: int) -> bool:
+    """Whether an event seen so far matches (onset within 5 ms) a truth stroke of index at least
+    ``first_index``."""
+    impacts = [r['impact_time_ns'] for r in (json.loads(encodings.decode_string(raw))
+                                             for raw in collector.raws(TRUTH_TOPIC))
+               if r['stroke_index'] >= first_index]
+    onsets = [json.loads(encodings.decode_string(raw))['onset_ns'] for raw in collector.raws(EVENTS_TOPIC)]
+    return any(abs(o - t) <= 5e6 for o in onsets for t in impacts)
+
+
 def _recorded(recording, topic):
     return [json.loads(encodings.decode_string(raw)) for _t, _ty, _ts, raw in recording.iter_raw([topic])]
 
@@ -65,8 +78,8 @@ def _recorded(recording, topic):
 def test_kill_9_impact_predictor_and_restart(tmp_path):
     """kill -9 of impact_predictor between strokes, restart: it resumes; the recording holds every
     stroke outside the down time once, and the strokes it lacks all fall in the down time. The
-    session runs until the restarted node has reported two strokes; the strokes checked are those
-    the stream sent in full."""
+    session runs until the restarted node has reported a stroke past its warm-up, and a second
+    longer; the strokes checked are those the stream sent in full."""
     rec_dir = tmp_path / 'rec'
     collector = Collector({EVENTS_TOPIC: String, TRUTH_TOPIC: String, DIAGNOSTICS_TOPIC: DiagnosticArray})
     report = NodeProcess('shock_report', {'record_dir': str(rec_dir), 'record_segment_s': 3.0})
@@ -86,9 +99,11 @@ def test_kill_9_impact_predictor_and_restart(tmp_path):
         restarted = NodeProcess('impact_predictor')
         assert collector.wait_for(lambda: collector.count(DIAGNOSTICS_TOPIC) > n_diag, START_TIMEOUT_S)
         ready_at = time.time_ns()
-        events_at_ready = collector.count(EVENTS_TOPIC)
-        assert collector.wait_for(lambda: collector.count(EVENTS_TOPIC) >= events_at_ready + 2
+        collector.wait_for(lambda: False, WARMUP_S + 0.5)
+        n_truth_warm = collector.count(TRUTH_TOPIC)     # the strokes after these come after the warm-up
+        assert collector.wait_for(lambda: _reported_from(collector, n_truth_warm)
                                   or stream.proc.poll() is not None, START_TIMEOUT_S)
+        collector.wait_for(lambda: False, STREAM_TAIL_S)
         stream_code, _, stream_err = stream.stop()
         assert stream_code == 0, stream_err
         collector.wait_for(lambda: False, 3.0)      # last window, idle flush, reports
