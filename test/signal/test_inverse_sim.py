@@ -9,18 +9,22 @@ from racket_impact_ros.pipeline import ImpactPipeline, analyze_streams
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
 
+def matched_events(preset: str, seeds) -> list:
+    """The event record of every impact matched to a truth stroke, over 24-stroke simulated
+    sessions of ``preset`` with ``seeds``, analysed offline by one pipeline."""
+    pipeline = ImpactPipeline()
+    events = []
+    for seed in seeds:
+        session = simulate_session(SessionPlan.from_preset(preset, n_strokes=24, seed=seed))
+        events += [result.event for result in analyze_streams(pipeline, session.streams, session.truth)
+                   if result.event.get('truth') is not None]
+    return events
+
+
 @pytest.fixture(scope='module')
 def string_hits():
     """The event record of every matched string hit."""
-    pipeline = ImpactPipeline()
-    events = []
-    for seed in (21, 22):
-        session = simulate_session(SessionPlan.from_preset('default_lab', n_strokes=24, seed=seed))
-        for result in analyze_streams(pipeline, session.streams, session.truth):
-            truth = result.event.get('truth')
-            if truth is not None and not truth['frame_hit']:
-                events.append(result.event)
-    return events
+    return [event for event in matched_events('default_lab', (21, 22)) if not event['truth']['frame_hit']]
 
 
 @pytest.fixture(scope='module')
@@ -76,20 +80,14 @@ def test_no_prediction_from_a_clipped_sensor_the_model_misfits():
     seed 8: 76 sigma off in location, +89 % in speed) and the event carried that prediction.
     Every prediction made on these sessions must state its error within 3 sigma, and the
     withheld misfits are there."""
-    pipeline = ImpactPipeline()
     withheld = 0
-    for seed in (7, 8):
-        session = simulate_session(SessionPlan.from_preset('noisy', n_strokes=24, seed=seed))
-        for result in analyze_streams(pipeline, session.streams, session.truth):
-            event, truth = result.event, result.event.get('truth')
-            if truth is None:
-                continue
-            estimate = event['estimate']
-            if event['prediction'] is not None:
-                assert abs(estimate['location_m'] - truth['location_from_grip_end_m']) < 3 * estimate['location_sigma_m']
-                v = truth['relative_speed_mps']
-                assert abs(estimate['relative_speed_mps'] - v) < 3 * estimate['relative_speed_sigma_mps']
-            elif {'saturated:grip', 'high_residual:grip'} <= set(event['flags']) \
-                    and 'ill_conditioned' not in event['flags'] and 'not_converged' not in event['flags']:
-                withheld += 1
+    for event in matched_events('noisy', (7, 8)):
+        estimate, truth = event['estimate'], event['truth']
+        if event['prediction'] is not None:
+            assert abs(estimate['location_m'] - truth['location_from_grip_end_m']) < 3 * estimate['location_sigma_m']
+            v = truth['relative_speed_mps']
+            assert abs(estimate['relative_speed_mps'] - v) < 3 * estimate['relative_speed_sigma_mps']
+        elif {'saturated:grip', 'high_residual:grip'} <= set(event['flags']) \
+                and 'ill_conditioned' not in event['flags'] and 'not_converged' not in event['flags']:
+            withheld += 1
     assert withheld >= 2
