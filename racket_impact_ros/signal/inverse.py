@@ -1485,13 +1485,12 @@ class ImpactEstimator:
         lo, hi = self.bounds_location_m
         span_x = hi - lo
         tolx = 1e-3 * span_x
-        if theta[0] <= lo + tolx or theta[0] >= hi - tolx or theta[1] <= vlo * (1 + 1e-3) or theta[1] >= vhi * (1 - 1e-3):
-            flags.append('at_bound')
-        if self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3):
-            flags.append('shift_at_bound')
+        at_bound = bool(theta[0] <= lo + tolx or theta[0] >= hi - tolx
+                        or theta[1] <= vlo * (1 + 1e-3) or theta[1] >= vhi * (1 - 1e-3))
+        shift_at_bound = bool(self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3))
+        flags.extend(name for name, on in (('at_bound', at_bound), ('shift_at_bound', shift_at_bound)) if on)
         conditioning = conditioning_flag(singular or cond > 1e10, sig[:2], np.sqrt(np.diag(statistical)[:2]),
-                                         float(theta[1]), span_x,
-                                         pinned='at_bound' in flags or 'shift_at_bound' in flags)
+                                         float(theta[1]), span_x, pinned=at_bound or shift_at_bound)
         if conditioning:
             flags.append(conditioning)
         converged = bool(res.success and res.status > 0 and np.all(np.isfinite(theta)))
