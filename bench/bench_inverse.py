@@ -95,7 +95,7 @@ def main():
     est = make_estimator(pred)
     build = time.perf_counter() - t0
     print(f'surrogate: build {build:.2f} s (cache {est.cache_status}), relative error {est.surrogate_error:.2e}, '
-          f'ranks {{{", ".join(f"{s}: {int(tb.rank.max())}" for s, tb in est._tables.items())}}}')
+          f'ranks {{{", ".join(f"{s}: {int(tb.rank.max())}" for s, tb in est.surrogate.tables.items())}}}')
 
     # baselines in this run
     t_win = np.arange(-est.window_pre_s, est.window_post_s, 1.0 / args.rate)

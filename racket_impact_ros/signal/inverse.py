@@ -84,43 +84,21 @@ cover it; the speed, resting on the impulse, stays within a few %.
 
 Method (and why)
 ----------------
-1. **Surrogate of the forward model, built once in the constructor.** The
-   live budget (< 10 ms per estimate) does not allow the hundreds of forward
-   calls a grid search plus a least-squares fit need when one call solves the
-   contact problem. The forward model depends on only two parameters, so it
-   is tabulated: on ``n_speed_nodes`` log-spaced speeds and a location grid
-   of ``location_node_step_m`` spacing, on a uniform master time axis
-   (``master_rate_hz``). For each speed node and sensor the table
-   (locations x time, normalised by v) is compressed by an SVD
-   (rank <= ``max_rank``, relative energy left out < ``rank_tolerance``): a
-   modal model is exactly low-rank in location (rigid part + one term per
-   mode), so this is a loss-free compression, not a fit. The SVD's location
-   coefficients are interpolated by cubic splines (onto a 0.25 mm table, with
-   their derivative), speeds linearly in log v, times linearly on the master
-   axis (with a tabulated time derivative). Between nodes the surrogate's
-   error against the forward model is measured in the constructor on
-   off-node points and exposed as ``surrogate_error`` (relative RMS).
-   Because filtering is linear and time invariant it commutes with the
-   shift, so the common low-pass is applied to the tabulated time basis once.
-   The tables are laid out time-major (one gather of the 4 speed nodes x
-   [basis, d basis/dt and their forward differences] per sample time, both
-   bands of a split sensor in the same gather).
-   **On-disk cache**: tabulating costs ~700 forward calls and 40 SVDs (1-3 s
-   idle, far more on a loaded machine). With a ``cache_key`` (a JSON-able
-   description of the forward model; ``make_estimator`` derives it from the
-   predictor's racket/ball/strings/arm/layout dataclasses, see
-   ``predictor_cache_key``) the tabulated SVD factors are stored as
-   ``surrogate-<sha256>.npz`` in ``cache_dir`` (default ``default_cache_dir()``:
-   ``$RACKET_IMPACT_CACHE_DIR``, ``$XDG_CACHE_HOME/racket_impact_ros`` or
-   ``~/.cache/racket_impact_ros``). The hash covers the key, every setting the
-   tables depend on, ``CACHE_FORMAT_VERSION``, the package, numpy and scipy
-   versions. Written atomically (temporary file + ``os.replace``), read with
-   ``allow_pickle=False``; a file that is unreadable, of another key, format
-   or shape, non-finite, or whose stored two-point forward probe the forward
-   model no longer reproduces (a code change under the same configuration)
-   is ignored and rebuilt. ``cache=False`` or ``RACKET_IMPACT_CACHE=0``
-   switches it off; ``cache_status`` says 'off', 'hit', 'miss' (built and
-   written), 'invalid' (rebuilt) or 'write_failed'.
+1. **Surrogate of the forward model, built once in the constructor**
+   (``racket_impact_ros.signal.surrogate.WaveformSurrogate``, which also
+   holds the on-disk cache). The live budget (< 10 ms per estimate) does not
+   allow the hundreds of forward calls a grid search plus a least-squares
+   fit need, so the forward model is tabulated on (location, speed) nodes
+   and compressed by an SVD per speed node and sensor (loss-free for a
+   modal model: rigid part + one term per mode), on a master time axis that
+   spans the fit window stretched by the largest time scale plus the onset
+   shift. Its error against the forward model over the fit window is
+   measured in the constructor at off-node points (``surrogate_error``,
+   relative RMS). ``cache_key`` (a JSON-able description of the forward
+   model; ``make_estimator`` derives it from the predictor's
+   racket/ball/strings/arm/layout dataclasses, see ``predictor_cache_key``),
+   ``cache`` and ``cache_dir`` go to the surrogate; ``cache_status`` and
+   ``cache_path`` report it.
 2. **Same processing for data and model.** Both go through the same
    zero-phase Butterworth low-pass (``lowpass_hz``, default 1 kHz: keeps the
    rigid pulse and the first frame modes, removes the sensor's own bandwidth
@@ -225,31 +203,25 @@ in the velocity domain).
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import logging
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
-from scipy import interpolate, linalg
 from scipy import signal as sps
 
 from racket_impact_ros.signal.bounded_lm import LMResult, invert_info
 from racket_impact_ros.signal.estimate import Estimate, nan_estimate
 from racket_impact_ros.signal.grid_kernel import grid_moments, packed_outer
-from racket_impact_ros.signal.surrogate_cache import (CACHE_FORMAT_VERSION, cache_enabled_by_env, default_cache_dir,
-                                                      jsonable, package_version, predictor_cache_key)
-from racket_impact_ros.signal.surrogate_kernel import bounded_lm, sensor_bands, sensor_model
+from racket_impact_ros.signal.surrogate import ForwardModel, WaveformSurrogate
+from racket_impact_ros.signal.surrogate_cache import CACHE_FORMAT_VERSION, default_cache_dir, predictor_cache_key
+from racket_impact_ros.signal.surrogate_kernel import bounded_lm, sensor_model
 from racket_impact_ros.signal.window_math import (autocorr_time, clipped_samples, cumtrapz, sample_rate_hz, true_runs,
                                                   valid_rate, zero_phase_filter)
 
-ForwardModel = Callable[[float, float, np.ndarray], Mapping[str, np.ndarray]]
 #: ``ImpactEstimator.estimate``'s on_solution(location m, speed m/s, statistical 3x3 covariance).
 SolutionCallback = Callable[[float, float, np.ndarray], None]
 
@@ -271,29 +243,9 @@ SLOWEST_RATE_HZ = 500.0
 #: modal amplitude there is uncertain by a factor of about 2.
 DEFAULT_MODAL_SCALE_PRIOR_SIGMA = {'grip': 0.7, '*': 0.0}
 
-_log = logging.getLogger(__name__)
-
 
 __all__ = ['Estimate', 'ImpactEstimator', 'make_estimator', 'predictor_cache_key', 'default_cache_dir',
            'CACHE_FORMAT_VERSION', 'ForwardModel']
-
-
-@dataclass
-class _Table:
-    """Surrogate of one sensor: per speed node, location coefficients x time basis."""
-
-    coef: np.ndarray    # (nv, nf, R) on the fine location table
-    dcoef: np.ndarray   # (nv, nf, R) d coef / d location
-    basis: np.ndarray   # (nv, R, nt) low-passed time basis (per unit speed)
-    dbasis: np.ndarray  # (nv, R, nt) d basis / dt
-    rank: np.ndarray    # (nv,) ranks before zero padding
-    stack: Optional[np.ndarray] = None  # unused (kept for compatibility)
-    cd: Optional[np.ndarray] = None     # (nf, nv, 2, R): coef and dcoef, location-major
-    gather: Tuple[np.ndarray, ...] = ()  # per band (nt * nv, 4R), see _finish_tables
-    R: int = 0
-    grid_table: Optional[np.ndarray] = None  # (nt, nv', 2R): basis on the grid's speed nodes, its step difference
-    grid_coef: Any = None                 # (key, coef^T, coef (x) coef) on the grid locations (lazy)
-    gather_all: Optional[np.ndarray] = None  # the bands' gather tables stacked (split sensors: both)
 
 
 @dataclass
@@ -491,36 +443,40 @@ class ImpactEstimator:
                        'profiled) -> bounded Levenberg-Marquardt, reweighted; cov from J with residual-'
                        'autocorrelation inflation' % (self.lowpass_hz, self.baseline_hz))
         self._sos_cache: Dict[tuple, Tuple[np.ndarray, np.ndarray]] = {}
-        # on-disk cache of the surrogate tables: only with a caller-supplied key
-        # describing the forward model (the callable itself cannot be hashed)
         self.cache_key = cache_key
-        self.cache_status = 'off'
-        self.cache_path: Optional[Path] = None
-        if cache_key is not None and cache is not False and cache_enabled_by_env():
-            settings = dict(
-                format=CACHE_FORMAT_VERSION, package=package_version(), numpy=np.__version__,
-                scipy=__import__('scipy').__version__, forward=cache_key,
-                rigid=None if rigid_forward is None else
-                f'{getattr(rigid_forward, "__module__", "")}.{getattr(rigid_forward, "__qualname__", "")}',
-                sensors=list(self.sensors), split=list(self._split), bounds_location_m=[lo, hi],
-                bounds_speed_mps=[vlo, vhi], window_pre_s=self.window_pre_s, window_post_s=self.window_post_s,
-                max_onset_shift_s=self.max_onset_shift_s, lowpass_hz=self.lowpass_hz,
-                filter_order=self.filter_order, location_node_step_m=float(location_node_step_m),
-                n_speed_nodes=int(n_speed_nodes), master_rate_hz=float(master_rate_hz), max_rank=int(max_rank),
-                rank_tolerance=float(rank_tolerance), domain=self.domain, fit_time_scale=self.fit_time_scale,
-                max_time_scale_deviation=self.max_time_scale_deviation,
-                contact_time_prior_sigma=self.contact_time_prior_sigma, fit_modal_scale=self.fit_modal_scale)
-            text = json.dumps(jsonable(settings), sort_keys=True, allow_nan=True)
-            self._cache_hash = hashlib.sha256(text.encode()).hexdigest()
-            folder = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
-            self.cache_path = folder / f'surrogate-{self._cache_hash[:32]}.npz'
-        t_build = time.perf_counter()
-        self._build_surrogate(location_node_step_m, int(n_speed_nodes), float(master_rate_hz),
-                              int(max_rank), float(rank_tolerance))
-        self.build_time_s = time.perf_counter() - t_build
-        self.surrogate_error = self._validate_surrogate() if validate_surrogate else math.nan
+        # the master time span the fit may reach: the window stretched by the largest time
+        # scale, plus the shift and the low-pass's settling
+        margin = 4.0 / self.lowpass_hz + 0.002
+        stretch = 1.0 + max(self.max_time_scale_deviation if self.fit_time_scale else 0.0,
+                            min(4.0 * self.contact_time_prior_sigma, 0.4) if self.fit_modal_scale else 0.0)
+        span = (-(stretch * (self.window_pre_s + self.max_onset_shift_s) + margin),
+                stretch * (self.window_post_s + self.max_onset_shift_s) + margin)
+        self.surrogate = WaveformSurrogate(
+            forward, self.sensors, (lo, hi), (vlo, vhi), span, split=self._split, rigid_forward=rigid_forward,
+            domain=self.domain, lowpass_hz=self.lowpass_hz, filter_order=self.filter_order,
+            location_node_step_m=float(location_node_step_m), n_speed_nodes=int(n_speed_nodes),
+            master_rate_hz=float(master_rate_hz), max_rank=int(max_rank), rank_tolerance=float(rank_tolerance),
+            grid_speed_stride=self.grid_speed_stride, cache_key=cache_key, cache=cache, cache_dir=cache_dir)
+        #: relative RMS error of the surrogate against the forward model over the fit window
+        self.surrogate_error = (self.surrogate.relative_error(-self.window_pre_s, self.window_post_s)
+                                if validate_surrogate else math.nan)
 
-    # ------------------------------------------------------------------ surrogate
+    @property
+    def cache_status(self) -> str:
+        """The surrogate cache's 'off', 'hit', 'miss', 'invalid' or 'write_failed'."""
+        return self.surrogate.cache_status
+
+    @property
+    def cache_path(self) -> Optional[Path]:
+        """The surrogate cache's file (None: no cache)."""
+        return self.surrogate.cache_path
+
+    @property
+    def build_time_s(self) -> float:
+        """Wall time of the surrogate's construction (s)."""
+        return self.surrogate.build_time_s
+
+    # ------------------------------------------------------------------ filters
     def _lowpass(self, fs: float, fc: float, order: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         """The Butterworth low-pass at rate fs and cut-off fc (Hz) as second-order sections
         and their ``scipy.signal.sosfilt_zi`` (both kept per filter)."""
@@ -531,318 +487,14 @@ class ImpactEstimator:
             self._sos_cache[key] = (sos, sps.sosfilt_zi(sos))
         return self._sos_cache[key]
 
-    def _call_forward(self, x: float, v: float, t: np.ndarray) -> Dict[str, np.ndarray]:
-        out = self.forward(float(x), float(v), t)
-        result = {}
-        for s in self.sensors:
-            if s not in out:
-                raise ValueError(f'ImpactEstimator: forward model returned no {s!r} waveform '
-                                 f'(has {sorted(out)})')
-            a = np.asarray(out[s], dtype=float).reshape(-1)
-            if a.shape != t.shape or not np.all(np.isfinite(a)):
-                raise ValueError(f'ImpactEstimator: forward model {s!r} waveform at x={x:.4f} m, '
-                                 f'v={v:.2f} m/s is not a finite array of {t.size} samples')
-            result[s] = np.where(t >= 0.0, a, 0.0)
-        return result
-
-    def _call_rigid(self, x: float, v: float, t: np.ndarray) -> Dict[str, np.ndarray]:
-        out = self.rigid_forward(float(x), float(v), t)
-        result = {}
-        for s in self._split:
-            a = np.asarray(out[s], dtype=float).reshape(-1)
-            if a.shape != t.shape or not np.all(np.isfinite(a)):
-                raise ValueError(f'ImpactEstimator: rigid_forward {s!r} at x={x:.4f} m, v={v:.2f} m/s '
-                                 f'is not a finite array of {t.size} samples')
-            result[s] = np.where(t >= 0.0, a, 0.0)
-        return result
-
-    def _build_surrogate(self, dx_node: float, nv: int, fm: float, max_rank: int, tol: float) -> None:
-        lo, hi = self.bounds_location_m
-        vlo, vhi = self.bounds_speed_mps
-        nx = max(4, int(math.ceil((hi - lo) / dx_node)) + 1)
-        self._x_nodes = np.linspace(lo, hi, nx)
-        self._u_nodes = np.linspace(math.log(vlo), math.log(vhi), nv)
-        self._dt = 1.0 / fm
-        margin = 4.0 / self.lowpass_hz + 0.002
-        stretch = 1.0 + max(self.max_time_scale_deviation if self.fit_time_scale else 0.0,
-                            min(4.0 * self.contact_time_prior_sigma, 0.4) if self.fit_modal_scale else 0.0)
-        t0 = -(stretch * (self.window_pre_s + self.max_onset_shift_s) + margin)
-        t1 = stretch * (self.window_post_s + self.max_onset_shift_s) + margin
-        nt = int(math.ceil((t1 - t0) / self._dt)) + 1
-        self._t0 = t0
-        self._tm = t0 + self._dt * np.arange(nt)
-        self._nt = nt
-        # fine location table for the coefficients
-        self._xf0 = lo
-        self._dxf = min(2.5e-4, (hi - lo) / 200)
-        self._nf = int(math.ceil((hi - lo) / self._dxf)) + 1
-        raw = None
-        path = self.cache_path
-        if path is not None:
-            raw = self._load_cache(path)
-            if raw is not None:
-                self.cache_status = 'hit'
-            elif self.cache_status != 'invalid':
-                self.cache_status = 'miss'
-        if raw is None:
-            raw = self._tabulate(max_rank, tol)
-            if path is not None:
-                self._save_cache(path, raw)
-        self._finish_tables(raw)
-
-    def _tabulate(self, max_rank: int, tol: float) -> Dict[str, Dict[str, np.ndarray]]:
-        """The expensive part: forward calls on the (location, speed) nodes and
-        one SVD per speed node and sensor. Returns per sensor the location
-        coefficients on the nodes (nv, nx, R), the low-passed time bases of the
-        rigid/whole band and the modal band (nv, R, nt) and the ranks (nv,),
-        zero-padded to the sensor's largest rank."""
-        nt = self._nt
-        nx = self._x_nodes.size
-        sos = self._lowpass(1.0 / self._dt, self.lowpass_hz)[0]
-        raw: Dict[str, list] = {s: [] for s in self.sensors}
-        pos = self._tm >= 0.0   # the forward model is zero before contact: call it on t >= 0 only
-        ipos = np.nonzero(pos)[0]
-        for u in self._u_nodes:
-            v = math.exp(u)
-            tab = {s: np.zeros((nx, 2 * nt if s in self._split else nt)) for s in self.sensors}
-            for ix, x in enumerate(self._x_nodes):
-                out = self._call_forward(x, v, self._tm[pos])
-                rig = self._call_rigid(x, v, self._tm[pos]) if self._split else {}
-                for s in self.sensors:
-                    if s in self._split:
-                        # [rigid-body part | modal remainder] side by side: one SVD,
-                        # common location coefficients, two time bases
-                        tab[s][ix, nt + ipos] = (out[s] - rig[s]) / v
-                        tab[s][ix, ipos] = rig[s] / v
-                    else:
-                        tab[s][ix, ipos] = out[s] / v
-            if self.domain == 'velocity':
-                for s in self.sensors:
-                    tab[s][:, :nt] = cumtrapz(tab[s][:, :nt], self._dt)
-                    if s in self._split:
-                        tab[s][:, nt:] = cumtrapz(tab[s][:, nt:], self._dt)
-            for s in self.sensors:
-                uu, sv, vt = linalg.svd(tab[s], full_matrices=False, check_finite=False)
-                energy = sv ** 2
-                total = energy.sum()
-                if total <= 0:
-                    rank = 1
-                else:
-                    left = 1.0 - np.cumsum(energy) / total
-                    rank = int(np.searchsorted(-left, -tol) + 1)
-                    rank = max(1, min(rank, max_rank, sv.size))
-                b = vt[:rank]
-                low = sps.sosfiltfilt(sos, b[:, :nt], axis=-1)
-                high = sps.sosfiltfilt(sos, b[:, nt:], axis=-1) if s in self._split else np.zeros_like(low)
-                raw[s].append((uu[:, :rank] * sv[:rank], low, high))
-        out: Dict[str, Dict[str, np.ndarray]] = {}
-        nv = self._u_nodes.size
-        for s in self.sensors:
-            R = max(c.shape[1] for c, _, _ in raw[s])
-            c_nodes = np.zeros((nv, nx, R))
-            low = np.zeros((nv, R, nt))
-            high = np.zeros((nv, R, nt))
-            ranks = np.zeros(nv, dtype=np.int64)
-            for iv, (c, lo_b, hi_b) in enumerate(raw[s]):
-                r = c.shape[1]
-                ranks[iv] = r
-                c_nodes[iv, :, :r] = c
-                low[iv, :r] = lo_b
-                high[iv, :r] = hi_b
-            out[s] = dict(c_nodes=c_nodes, low=low, high=high, rank=ranks)
-        return out
-
-    def _finish_tables(self, raw: Mapping[str, Mapping[str, np.ndarray]]) -> None:
-        """Cheap, deterministic part of the surrogate from the tabulated SVD
-        factors: location splines onto the fine table, time derivatives and
-        the gather layout used by ``_model``."""
-        nv, nt, nf = self._u_nodes.size, self._nt, self._nf
-        xf = self._xf0 + self._dxf * np.arange(nf)
-        xf[-1] = min(xf[-1], self.bounds_location_m[1])
-        self._tables: Dict[str, _Table] = {}
-        for s in self.sensors:
-            c_nodes, low, high, ranks = (np.asarray(raw[s][k]) for k in ('c_nodes', 'low', 'high', 'rank'))
-            R = c_nodes.shape[2]
-            coef = np.zeros((nv, nf, R))
-            dcoef = np.zeros((nv, nf, R))
-            for iv in range(nv):
-                r = int(ranks[iv])
-                spline = interpolate.CubicSpline(self._x_nodes, c_nodes[iv, :, :r], axis=0, bc_type='not-a-knot')
-                coef[iv, :, :r] = spline(xf)
-                dcoef[iv, :, :r] = spline(xf, 1)
-            basis = low + high
-            dbasis = np.gradient(basis, self._dt, axis=-1)
-            dlow = np.gradient(low, self._dt, axis=-1)
-            dhigh = dbasis - dlow
-            gathers = []
-            for b, db in ((low, dlow), (high, dhigh)):
-                # time-major rows (nt, nv, 4R): [basis_k, dbasis_k, basis_k+1 - basis_k,
-                # dbasis_k+1 - dbasis_k], one gather of 4 rows per sample time
-                g = np.zeros((nt, nv, 4 * R))
-                g[:, :, :R] = b.transpose(2, 0, 1)
-                g[:, :, R:2 * R] = db.transpose(2, 0, 1)
-                g[:-1, :, 2 * R:] = g[1:, :, :2 * R] - g[:-1, :, :2 * R]
-                gathers.append(g.reshape(nt * nv, 4 * R))
-            gather_all = np.concatenate(gathers if s in self._split else gathers[:1], axis=0)
-            cd = np.ascontiguousarray(np.stack([coef, dcoef], axis=2).transpose(1, 0, 2, 3))  # (nf, nv, 2, R)
-            gb = basis[::self.grid_speed_stride].transpose(2, 0, 1)              # (nt, nv', R)
-            grid_table = np.zeros((nt, gb.shape[1], 2 * R))                     # [basis_k, basis_k+1 - basis_k]
-            grid_table[:, :, :R] = gb
-            grid_table[:-1, :, R:] = gb[1:] - gb[:-1]
-            self._tables[s] = _Table(coef, dcoef, basis, dbasis, ranks.astype(int), None, cd, tuple(gathers), R,
-                                     grid_table, gather_all=gather_all)
-        self._inv_dt = 1.0 / self._dt
-        # cubic Lagrange denominators per bracket start
-        un = [float(u) for u in self._u_nodes]
-        self._lag_den = np.array([[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a)
-                                   for a in range(4)] for i0 in range(len(un) - 3)])
-
-    # ------------------------------------------------------------------ cache
-    def _probe_points(self):
-        lo, hi = self.bounds_location_m
-        vlo, vhi = self.bounds_speed_mps
-        t = self._tm[self._tm >= 0.0][::16]
-        return t, ((lo + 0.3 * (hi - lo), math.sqrt(vlo * vhi)), (hi - 0.2 * (hi - lo), vhi ** 0.8 * vlo ** 0.2))
-
-    def _probe(self) -> Dict[str, np.ndarray]:
-        """Two forward calls on a coarse time axis: stored with the tables and
-        compared on load, so a changed forward model (code, not configuration)
-        does not use stale tables."""
-        t, points = self._probe_points()
-        out = {}
-        for ip, (x, v) in enumerate(points):
-            w = self._call_forward(x, v, t)
-            for s in self.sensors:
-                out[f'probe_{ip}_{s}'] = w[s]
-        return out
-
-    def _load_cache(self, path: Path) -> Optional[Dict[str, Dict[str, np.ndarray]]]:
-        """The tabulated factors from ``path`` if it is a valid file for this
-        estimator's key, else None (missing, corrupt, other key, other shapes,
-        or the forward model no longer reproduces the stored probe)."""
-        if not path.is_file():
-            return None
-        nv, nx, nt = self._u_nodes.size, self._x_nodes.size, self._nt
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                if int(z['format']) != CACHE_FORMAT_VERSION or str(z['key']) != self._cache_hash:
-                    raise ValueError('other format or key')
-                if [str(s) for s in z['sensors']] != list(self.sensors):
-                    raise ValueError('other sensors')
-                if not (np.array_equal(z['x_nodes'], self._x_nodes) and np.array_equal(z['u_nodes'], self._u_nodes)
-                        and np.array_equal(z['time_axis'], [self._t0, self._dt, float(nt)])):
-                    raise ValueError('other grid')
-                raw = {}
-                for i, s in enumerate(self.sensors):
-                    c_nodes, low, high = (np.array(z[f'{i}_{k}'], dtype=float) for k in ('c_nodes', 'low', 'high'))
-                    rank = np.array(z[f'{i}_rank'], dtype=np.int64)
-                    R = c_nodes.shape[2] if c_nodes.ndim == 3 else -1
-                    if c_nodes.shape != (nv, nx, R) or low.shape != (nv, R, nt) or high.shape != (nv, R, nt) \
-                            or rank.shape != (nv,) or R < 1 or rank.min() < 1 or rank.max() > R:
-                        raise ValueError(f'bad table shapes for {s}')
-                    if not (np.all(np.isfinite(c_nodes)) and np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-                        raise ValueError(f'non-finite table for {s}')
-                    raw[s] = dict(c_nodes=c_nodes, low=low, high=high, rank=rank)
-                stored = {k: np.array(z[k], dtype=float) for k in z.files if k.startswith('probe_')}
-            probe = self._probe()
-            if set(stored) != set(probe):
-                raise ValueError('probe missing')
-            for k, a in probe.items():
-                ref = stored[k]
-                atol = 1e-12 * max(1.0, float(np.abs(ref).max()))
-                if ref.shape != a.shape or not np.allclose(a, ref, rtol=1e-9, atol=atol):
-                    raise ValueError('the forward model no longer matches the stored probe')
-        except Exception as exc:  # noqa: BLE001 - any problem: rebuild
-            _log.info('surrogate cache %s ignored (%s: %s); rebuilding', path, type(exc).__name__, exc)
-            self.cache_status = 'invalid'
-            return None
-        return raw
-
-    def _save_cache(self, path: Path, raw: Mapping[str, Mapping[str, np.ndarray]]) -> None:
-        """Atomic write (temporary file in the same folder + os.replace); a
-        failure only costs the next start its build time."""
-        tmp = None
-        try:
-            arrays = dict(format=np.array(CACHE_FORMAT_VERSION), key=np.array(self._cache_hash),
-                          sensors=np.array(list(self.sensors)), x_nodes=self._x_nodes, u_nodes=self._u_nodes,
-                          time_axis=np.array([self._t0, self._dt, float(self._nt)]), **self._probe())
-            for i, s in enumerate(self.sensors):
-                for k in ('c_nodes', 'low', 'high', 'rank'):
-                    arrays[f'{i}_{k}'] = np.asarray(raw[s][k])
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=path.stem + '.', suffix='.tmp', dir=str(path.parent))
-            with os.fdopen(fd, 'wb') as fh:
-                np.savez(fh, **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o644 & ~umask)   # mkstemp's 0600 would hide a shared cache folder's files
-            os.replace(tmp, path)
-            tmp = None
-            if self.cache_status != 'invalid':
-                self.cache_status = 'miss'
-        except Exception as exc:  # noqa: BLE001
-            _log.warning('surrogate cache: could not write %s (%s: %s)', path, type(exc).__name__, exc)
-            self.cache_status = 'write_failed'
-        finally:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
-
-    def _validate_surrogate(self, n: int = 6) -> float:
-        """Relative RMS error of the surrogate against the forward model at
-        off-node (location, speed) points, on the unfiltered... filtered signals."""
-        rng = np.random.default_rng(12345)
-        lo, hi = self.bounds_location_m
-        sos = self._lowpass(1.0 / self._dt, self.lowpass_hz)[0]
-        num = den = 0.0
-        t_eval = np.arange(-self.window_pre_s, self.window_post_s, 1.0 / 10000.0)
-        for _ in range(n):
-            x = rng.uniform(lo, hi)
-            u = rng.uniform(self._u_nodes[0], self._u_nodes[-1])
-            v = math.exp(u)
-            out = self._call_forward(x, v, self._tm)
-            for s in self.sensors:
-                wave = cumtrapz(out[s], self._dt) if self.domain == 'velocity' else out[s]
-                truth = np.interp(t_eval, self._tm, sps.sosfiltfilt(sos, wave))
-                model = self._model_value(s, t_eval, x, v)
-                num += float(np.sum((model - truth) ** 2))
-                den += float(np.sum(truth ** 2))
-        return math.sqrt(num / den) if den > 0 else math.nan
-
     def model_waveforms(self, location_m: float, relative_speed_mps: float, t_s: np.ndarray,
                         onset_shift_s: float = 0.0, time_scale: float = 1.0) -> Dict[str, np.ndarray]:
         """The surrogate's low-passed model waveforms (before the baseline
         projection, without the sensor gains) at times ``t_s`` relative to the
         detected onset; in the fit's domain (velocity, m/s, or acceleration)."""
         t = np.asarray(t_s, dtype=float)
-        return {s: self._model_value(s, t, location_m, relative_speed_mps, onset_shift_s, time_scale)
+        return {s: self.surrogate.value(s, t, location_m, relative_speed_mps, onset_shift_s, time_scale)
                 for s in self.sensors}
-
-    def _bands(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
-               beta: float = 1.0, modal_shift: float = 0.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Surrogate of sensor ``s`` at times t (s, relative to the detected onset) for a hit
-        at x (m) with relative speed v (m/s), per band: (N, 4 nb) with band b's columns
-        4b .. 4b+3 = its response m_b, dm_b/dx, c dw/du (so that dm_b/dv = that + m_b / v,
-        u = ln v) and dm_b/dtau (model-time derivative). Bands: rigid-body part at model time
-        tau = beta (t - shift) (its pulse duration) and modal part at alpha (t - shift) (the
-        hand-held frame's modal time constants) for a split sensor; otherwise one band, the
-        whole response at alpha (t - shift). A split sensor's modal part is that of a hit at
-        x + modal_shift (m). Also returns t - shift (s) and the bands' time scales. Compiled:
-        ``surrogate_kernel.sensor_bands``, the fit's own evaluation."""
-        tab = self._tables[s]
-        return sensor_bands(tab.gather_all, tab.cd, s in self._split, self._u_nodes, self._lag_den, self._xf0,
-                            self._dxf, self._nf, self._t0, self._inv_dt, self._nt,
-                            np.ascontiguousarray(t, dtype=float), float(x), float(v), float(shift), float(alpha),
-                            float(beta), float(modal_shift))
-
-    def _model_value(self, s: str, t: np.ndarray, x: float, v: float, shift: float = 0.0,
-                     alpha: float = 1.0) -> np.ndarray:
-        """The surrogate's response of sensor ``s`` (sum of its bands) at times t (s)."""
-        return self._bands(s, t, x, v, shift, alpha)[0][:, 0::4].sum(axis=1)
 
     # ------------------------------------------------------------------ data
     def _prepare(self, name: str, times, accel, fs_given, flags: List[str]) -> Optional[_Prep]:
@@ -1076,19 +728,20 @@ class ImpactEstimator:
         lo, hi = self.bounds_location_m
         ng = max(3, int(round((hi - lo) / self.grid_location_step_m)) + 1)
         xg = np.linspace(lo, hi, ng)
-        jg = np.clip(np.round((xg - self._xf0) / self._dxf).astype(int), 0, self._nf - 1)
+        sur = self.surrogate
+        jg = np.clip(np.round((xg - sur.xf0) / sur.dxf).astype(int), 0, sur.nf - 1)
         smax = self.max_onset_shift_s
         ns = max(1, 2 * int(round(smax / self.grid_shift_step_s)) + 1) if smax > 0 else 1
         shifts = np.linspace(-smax, smax, ns) if ns > 1 else np.zeros(1)
         alphas = np.asarray(self.grid_time_scales, dtype=float)
         stride = self.grid_speed_stride
-        nv = self._u_nodes[::stride].size
+        nv = sur.u_nodes[::stride].size
         na = alphas.size
         num = np.zeros((nv, na, ns, ng))
         den = np.zeros((nv, na, ns, ng))
         yy = 0.0
         for p in preps:
-            tab = self._tables[p.name]
+            tab = sur.tables[p.name]
             w = 1.0 / sigma[p.name] ** 2
             yy += w * float(p.y @ p.y)
             key = (stride, ng, lo, hi)
@@ -1098,7 +751,7 @@ class ImpactEstimator:
                                  np.ascontiguousarray(packed_outer(c).transpose(0, 2, 1)))
             _, ct, cct = tab.grid_coef                                       # (nv, R, ng), (nv, R (R + 1) / 2, ng)
             grid_moments(tab.grid_table, ct, cct, np.ascontiguousarray(p.t), np.ascontiguousarray(p.y),
-                         np.ascontiguousarray(p.q), w, alphas, shifts, self._t0, self._inv_dt, self._nt, num, den)
+                         np.ascontiguousarray(p.q), w, alphas, shifts, sur.t0, sur.inv_dt, sur.nt, num, den)
         num = num.transpose(1, 0, 3, 2)                                                # (na, nv, ng, ns)
         den = den.transpose(1, 0, 3, 2)
         with np.errstate(divide='ignore', invalid='ignore'):
@@ -1164,12 +817,11 @@ class ImpactEstimator:
         """Projected model of one sensor, (N,) and its (N, n_theta) Jacobian:
         gain * (band below the split + modal scale * band above it, that one at the
         location plus the modal location shift), with the baseline basis projected out
-        (``surrogate_kernel.sensor_model``: the steps of ``_bands`` and the projection in one
-        compiled call)."""
-        tab = self._tables[p.name]
-        return sensor_model(tab.gather_all, tab.cd, p.name in self._split, self._u_nodes, self._lag_den, self._xf0,
-                            self._dxf, self._nf, self._t0, self._inv_dt, self._nt, np.ascontiguousarray(p.t),
-                            np.ascontiguousarray(p.q), np.asarray(theta, dtype=float), i, bool(self.fit_modal_shift))
+        (``surrogate_kernel.sensor_model``: the steps of ``WaveformSurrogate.bands`` and the
+        projection in one compiled call)."""
+        tab = self.surrogate.tables[p.name]
+        return sensor_model(tab.gather_all, tab.cd, p.name in self._split, *self.surrogate.axes,
+                            np.ascontiguousarray(p.t), np.ascontiguousarray(p.q), np.asarray(theta, dtype=float), i, bool(self.fit_modal_shift))
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)
@@ -1191,12 +843,12 @@ class ImpactEstimator:
         psig = np.array([prior[int(k)] for k in pidx], dtype=float)
         pjac = np.zeros((pidx.size, theta.size))
         pjac[np.arange(pidx.size), pidx] = 1.0 / psig
-        tables = [self._tables[p.name] for p in preps]
+        tables = [self.surrogate.tables[p.name] for p in preps]
         return (theta, free, tuple(t.gather_all for t in tables), tuple(t.cd for t in tables),
                 np.array([p.name in self._split for p in preps]), tuple(np.ascontiguousarray(p.t) for p in preps),
                 tuple(np.ascontiguousarray(p.q) for p in preps), tuple(np.ascontiguousarray(p.y) for p in preps),
-                np.array([float(weight[p.name]) for p in preps]), self._u_nodes, self._lag_den, self._xf0,
-                self._dxf, self._nf, self._t0, self._inv_dt, self._nt, bool(self.fit_modal_shift), pidx, pmean, psig,
+                np.array([float(weight[p.name]) for p in preps]), *self.surrogate.axes,
+                bool(self.fit_modal_shift), pidx, pmean, psig,
                 np.ascontiguousarray(pjac[:, free]))
 
     def _solve(self, preps, weight, theta0, counter, max_iter: int = 40):

@@ -12,7 +12,7 @@ from typing import Any, Dict, Mapping, Optional
 import numpy as np
 
 #: Version of the on-disk surrogate cache layout (and of the tabulation
-#: method): bump it whenever ``_tabulate`` or the stored arrays change.
+#: method): bump it whenever ``WaveformSurrogate._tabulate`` or the stored arrays change.
 CACHE_FORMAT_VERSION = 1
 
 def default_cache_dir() -> Path:

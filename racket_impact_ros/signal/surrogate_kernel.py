@@ -27,8 +27,8 @@ vector is the estimator's: location (m), speed (m/s), onset shift (s), modal tim
 pulse-duration scale, per sensor ln gain and ln modal scale, modal location shift (m);
 ``free`` holds the indices fitted, the others stay at ``base``. ROS-free.
 
-Layout of the surrogate (see ``ImpactEstimator._finish_tables``): ``gather`` rows are
-(band, time step k, speed node) with 4R columns [basis_k, dbasis_k, basis_k+1 -
+Layout of the surrogate (``racket_impact_ros.signal.surrogate``, ``WaveformSurrogate._finish_tables``):
+``gather`` rows are (band, time step k, speed node) with 4R columns [basis_k, dbasis_k, basis_k+1 -
 basis_k, dbasis_k+1 - dbasis_k] (R time-basis functions per unit speed, dbasis their
 model-time derivative); ``cd`` holds per fine location cell and speed node the basis
 coefficients and their location derivatives.

@@ -38,7 +38,7 @@ class Counting:
 
 def _tables_equal(a: ImpactEstimator, b: ImpactEstimator) -> bool:
     for s in a.sensors:
-        ta, tb = a._tables[s], b._tables[s]
+        ta, tb = a.surrogate.tables[s], b.surrogate.tables[s]
         arrays = [(ta.coef, tb.coef), (ta.dcoef, tb.dcoef), (ta.basis, tb.basis), (ta.dbasis, tb.dbasis),
                   (ta.rank, tb.rank), (ta.cd, tb.cd), (ta.grid_table, tb.grid_table)]
         arrays += list(zip(ta.gather, tb.gather))

@@ -38,8 +38,8 @@ def test_cache_hit_with_the_predictor(est, predictor, cache_dir):
     again = make_estimator(predictor, cache_dir=cache_dir)
     assert again.cache_status == 'hit'
     for s in est.sensors:
-        assert np.array_equal(est._tables[s].basis, again._tables[s].basis)
-        assert np.array_equal(est._tables[s].coef, again._tables[s].coef)
+        assert np.array_equal(est.surrogate.tables[s].basis, again.surrogate.tables[s].basis)
+        assert np.array_equal(est.surrogate.tables[s].coef, again.surrogate.tables[s].coef)
     assert again.surrogate_error == est.surrogate_error
 
 
@@ -104,9 +104,10 @@ def test_fit_jacobian_matches_central_differences(est, sensor):
     # cells while the analytic slopes interpolate the tabulated derivatives, so differences
     # inside one cell would see the chord, not the slope
     assert est.fit_modal_shift
-    steps = [4 * est._dxf, 1e-2, est._dt, 1e-3, 1e-3] + [1e-5] * (2 * ns) + [4 * est._dxf]
+    dxf, dt = est.surrogate.dxf, est.surrogate.dt
+    steps = [4 * dxf, 1e-2, dt, 1e-3, 1e-3] + [1e-5] * (2 * ns) + [4 * dxf]
     tolerance = [2e-3, 1e-6, 2e-2, 2e-2, 2e-2] + [1e-6] * (2 * ns) + [2e-3]
-    split = sensor in est._split
+    split = sensor in est.surrogate.split
     for _ in range(4):
         theta = np.concatenate([[rng.uniform(lo + 0.03, hi - 0.03), rng.uniform(14.0, 45.0),
                                  rng.uniform(-3e-4, 3e-4), rng.uniform(0.9, 1.1), rng.uniform(0.9, 1.1)],

@@ -19,34 +19,35 @@ def estimator():
     return ImpactPipeline().estimator
 
 
-def _cell(est, x):
-    fx = (x - est._xf0) / est._dxf
-    j = min(max(int(math.floor(fx)), 0), est._nf - 2)
+def _cell(sur, x):
+    fx = (x - sur.xf0) / sur.dxf
+    j = min(max(int(math.floor(fx)), 0), sur.nf - 2)
     return j, fx - j
 
 
 def _bands(est, s, t, x, v, shift, alpha, beta, modal_shift):
     """The bands as the estimator made them in Python before its one-call kernel."""
-    tab = est._tables[s]
-    un = [float(u) for u in est._u_nodes]
+    sur = est.surrogate
+    tab = sur.tables[s]
+    un = [float(u) for u in sur.u_nodes]
     u = math.log(v)
     i0 = min(max(bisect.bisect_left(un, u) - 2, 0), len(un) - 4)
     d0, d1, d2, d3 = u - un[i0], u - un[i0 + 1], u - un[i0 + 2], u - un[i0 + 3]
-    k0, k1, k2, k3 = est._lag_den[i0]
+    k0, k1, k2, k3 = sur.lag_den[i0]
     w = np.array([d1 * d2 * d3 * k0, d0 * d2 * d3 * k1, d0 * d1 * d3 * k2, d0 * d1 * d2 * k3])
     dw = np.array([(d2 * d3 + d1 * d3 + d1 * d2) * k0, (d2 * d3 + d0 * d3 + d0 * d2) * k1,
                    (d1 * d3 + d0 * d3 + d0 * d1) * k2, (d1 * d2 + d0 * d2 + d0 * d1) * k3])
-    j, fr = _cell(est, x)
+    j, fr = _cell(sur, x)
     rel = t - shift
-    if s in est._split:
+    if s in sur.split:
         scales = np.array([beta, alpha])
-        jm, frm = _cell(est, x + modal_shift)
+        jm, frm = _cell(sur, x + modal_shift)
         cells, fracs = np.array([j, jm]), np.array([fr, frm])
     else:
         scales = np.array([alpha])
         cells, fracs = np.array([j]), np.array([fr])
-    bands = surrogate_bands(tab.gather_all, tab.cd, cells, fracs, i0, w, dw, float(v), rel, scales, est._t0,
-                            est._inv_dt, est._nt, est._u_nodes.size)
+    bands = surrogate_bands(tab.gather_all, tab.cd, cells, fracs, i0, w, dw, float(v), rel, scales, sur.t0,
+                            sur.inv_dt, sur.nt, sur.u_nodes.size)
     return bands, rel, scales
 
 
@@ -54,8 +55,8 @@ def _stepwise(est, name, t, q, theta, i, ns):
     """The model as _sensor_model made it before the one-call kernel."""
     bands, rel, scales = _bands(est, name, t, theta[0], theta[1], theta[2], theta[3], theta[4],
                                 float(theta[5 + 2 * ns]))
-    np.testing.assert_array_equal(bands, est._bands(name, t, theta[0], theta[1], theta[2], theta[3], theta[4],
-                                                    float(theta[5 + 2 * ns]))[0])
+    np.testing.assert_array_equal(bands, est.surrogate.bands(name, t, theta[0], theta[1], theta[2], theta[3],
+                                                             theta[4], float(theta[5 + 2 * ns]))[0])
     split = scales.size == 2
     modal_scale = math.exp(theta[5 + ns + i]) if split else 1.0
     return projected_sensor_model(bands, rel, scales, float(theta[1]), math.exp(theta[5 + i]), modal_scale,
@@ -65,7 +66,7 @@ def _stepwise(est, name, t, q, theta, i, ns):
 
 def test_one_call_sensor_model_is_the_stepwise_model(estimator):
     est = estimator
-    assert est._split, 'the default estimator has a split sensor (rigid and modal bands)'
+    assert est.surrogate.split, 'the default estimator has a split sensor (rigid and modal bands)'
     names = list(est.sensors)
     ns = len(names)
     rng = np.random.default_rng(5)
