@@ -14,11 +14,10 @@ from __future__ import annotations
 import heapq
 import json
 import shutil
-import sqlite3
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path, PurePath
-from typing import Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
+from typing import Dict, Iterable, Iterator, List, Mapping, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -27,6 +26,8 @@ from racket_impact_ros.bag.encodings import (
     EncodingError, decode_blocks_arrays, decode_imu_arrays, decode_string, encoding_of_type,
     jazzy_typestore, normalize_typename,
 )
+from racket_impact_ros.bag.storage import BagError, StorageFile, open_mcap, open_sqlite
+from racket_impact_ros.bag.typestore import build_typestore
 from racket_impact_ros.streams import SENSOR_TOPICS, SENSORS, TRUTH_TOPIC, SensorStream
 
 __all__ = ['BagError', 'TopicInfo', 'BagSource', 'open_bag', 'read_segments', 'SEGMENT_PREFIX']
@@ -36,11 +37,6 @@ SEGMENT_PREFIX = 'segment_'
 #: allocator to reuse the chunk buffers instead of mapping (and page-faulting) fresh memory for each one:
 #: a 10-minute 3 x 20 kHz bag decodes in 5.4 s with 400, 10.5 s with 2000 and 7.5 s with 100.
 DECODE_CHUNK = 400
-_MCAP_MAGIC = b'\x89MCAP0\r\n'
-
-
-class BagError(Exception):
-    """A bag cannot be read (or not completely): one line for the user."""
 
 
 @dataclass
@@ -59,201 +55,6 @@ class TopicInfo:
     serialization_format: str = 'cdr'
     stored: Optional[int] = None
     read: Optional[int] = None
-
-
-@dataclass
-class _Conn:
-    id: int
-    topic: str
-    msgtype: str
-    msgdef_format: str      # 'msg', 'idl' or ''
-    msgdef: str
-    native: object = None   # the rosbags Connection, when there is one
-
-
-class _Storage:
-    """One storage file, opened through rosbags' storage readers (or scanned)."""
-
-    def __init__(self, label: str, reader, conns: List[_Conn], scanned: Optional[list] = None):
-        self.label = label
-        self.reader = reader
-        self.conns = conns
-        self._scanned = scanned      # [(ts, conn_id, raw)] for tolerant scans
-
-    def messages(self, topics: Optional[set], start: Optional[int], stop: Optional[int]):
-        conns = [c for c in self.conns if topics is None or c.topic in topics]
-        if not conns:
-            return
-        if self._scanned is not None:
-            ids = {c.id: c for c in conns}
-            for ts, cid, raw in self._scanned:
-                if cid in ids and (start is None or ts >= start) and (stop is None or ts < stop):
-                    yield ts, ids[cid], raw
-            return
-        bymap = {id(c.native): c for c in conns}
-        for native, ts, raw in self.reader.messages([c.native for c in conns], start, stop):
-            yield ts, bymap[id(native)], raw
-
-    def close(self) -> None:
-        if self.reader is not None:
-            try:
-                self.reader.close()
-            except Exception:  # noqa: BLE001 - closing a broken file must not mask the real error
-                pass
-            self.reader = None
-
-
-def _wrap_conns(native_conns) -> List[_Conn]:
-    from rosbags.interfaces import MessageDefinitionFormat as F
-    out = []
-    for c in native_conns:
-        fmt = {F.MSG: 'msg', F.IDL: 'idl'}.get(c.msgdef.format, '')
-        out.append(_Conn(c.id, c.topic, normalize_typename(c.msgtype), fmt, c.msgdef.data, c))
-    return out
-
-
-# --------------------------------------------------------------------------- storage opening
-def _recover_sqlite_copy(db: Path, tmpdir: Path) -> Path:
-    """Copy a db3 with its WAL / hot journal and let sqlite recover the copy."""
-    dst = tmpdir / db.name
-    shutil.copy2(db, dst)
-    for suffix in ('-wal', '-journal'):
-        side = db.with_name(db.name + suffix)
-        if side.exists():
-            shutil.copy2(side, dst.with_name(dst.name + suffix))
-    con = sqlite3.connect(str(dst))
-    try:
-        con.execute('SELECT count(*) FROM sqlite_master').fetchall()   # replays WAL / rolls back journal
-        con.execute('PRAGMA wal_checkpoint(TRUNCATE)').fetchall()
-        con.execute('PRAGMA journal_mode=DELETE').fetchall()
-    finally:
-        con.close()
-    return dst
-
-
-def _open_sqlite(path: Path, tmpdirs: list, warnings: List[str]) -> _Storage:
-    from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
-    pending = [s for s in ('-wal', '-journal')
-               if path.with_name(path.name + s).exists() and path.with_name(path.name + s).stat().st_size > 0]
-    target = path
-    if pending:
-        tmp = Path(tempfile.mkdtemp(prefix='racket_impact_bag_'))
-        tmpdirs.append(tmp)
-        try:
-            target = _recover_sqlite_copy(path, tmp)
-        except sqlite3.DatabaseError as exc:
-            raise BagError(f'{path}: corrupt or truncated sqlite3 database ({exc})') from None
-        kind = 'write-ahead log' if '-wal' in pending else 'hot rollback journal'
-        warnings.append(f'{path.name} has a pending {kind} (bag still being written, or its recorder '
-                        'stopped abruptly): read a recovered copy, committed messages only')
-    if path.stat().st_size == 0:
-        raise BagError(f'{path}: storage file is empty (truncated bag)')
-    reader = Sqlite3Reader(target)
-    try:
-        reader.open()
-    except Exception as exc:  # noqa: BLE001 - ReaderError, apsw errors
-        text = str(exc).replace(str(target), path.name)
-        raise BagError(f'{path}: corrupt or truncated sqlite3 database ({text})') from None
-    return _Storage(path.name, reader, _wrap_conns(reader.connections))
-
-
-def _open_mcap(path: Path, recover: bool, warnings: List[str]) -> _Storage:
-    from rosbags.rosbag2.storage_mcap import McapReader
-    if path.stat().st_size == 0:
-        raise BagError(f'{path}: storage file is empty (truncated bag)')
-    reader = McapReader(path)
-    try:
-        reader.open()
-        return _Storage(path.name, reader, _wrap_conns(reader.connections))
-    except Exception as exc:  # noqa: BLE001
-        reason = str(exc)
-    if not recover:
-        raise BagError(f'{path}: corrupt or truncated mcap file ({reason})')
-    conns, msgs, tail = _scan_mcap(path)
-    warnings.append(f'{path.name}: {reason.rstrip(".")}; recovered {len(msgs)} messages by scanning'
-                    + (f' ({tail})' if tail else ''))
-    return _Storage(path.name, None, conns, msgs)
-
-
-def _scan_mcap(path: Path) -> Tuple[List[_Conn], list, str]:
-    """Tolerant sequential scan of an MCAP file without (valid) summary/footer.
-
-    Reads schema, channel and message records, inside uncompressed or zstd/lz4
-    chunks too, and stops at the first truncated or malformed record.  Returns
-    (connections, [(ts, conn_id, raw)] sorted by time, description of the tail).
-    """
-    data = path.read_bytes()
-    if data[:8] != _MCAP_MAGIC:
-        raise BagError(f'{path}: not an mcap file (bad magic)')
-    schemas: Dict[int, Tuple[str, str, str]] = {}
-    conns: Dict[int, _Conn] = {}
-    msgs: list = []
-    tail = ''
-
-    def records(buf: bytes, pos: int, end: int, in_chunk: bool):
-        nonlocal tail
-        while pos < end:
-            if pos + 9 > end:
-                tail = f'broken tail of {end - pos} bytes ignored'
-                return
-            op = buf[pos]
-            size = int.from_bytes(buf[pos + 1:pos + 9], 'little')
-            body = pos + 9
-            if body + size > end:
-                tail = f'truncated record at byte {pos} ignored'
-                return
-            yield op, buf[body:body + size]
-            pos = body + size
-            if op == 0x02 and not in_chunk:     # footer
-                return
-
-    def read_str(b: bytes, p: int) -> Tuple[str, int]:
-        n = int.from_bytes(b[p:p + 4], 'little')
-        return b[p + 4:p + 4 + n].decode('utf-8', errors='replace'), p + 4 + n
-
-    def handle(op: int, rec: bytes):
-        if op == 0x03:
-            sid = int.from_bytes(rec[0:2], 'little')
-            name, p = read_str(rec, 2)
-            enc, p = read_str(rec, p)
-            n = int.from_bytes(rec[p:p + 4], 'little')
-            schemas[sid] = (name, enc, rec[p + 4:p + 4 + n].decode('utf-8', errors='replace'))
-        elif op == 0x04:
-            cid = int.from_bytes(rec[0:2], 'little')
-            sid = int.from_bytes(rec[2:4], 'little')
-            topic, p = read_str(rec, 4)
-            name, enc, text = schemas.get(sid, ('', '', ''))
-            conns[cid] = _Conn(cid, topic, normalize_typename(name),
-                               {'ros2msg': 'msg', 'ros2idl': 'idl'}.get(enc, ''), text)
-        elif op == 0x05:
-            cid = int.from_bytes(rec[0:2], 'little')
-            ts = int.from_bytes(rec[6:14], 'little')
-            msgs.append((ts, cid, bytes(rec[22:])))
-
-    try:
-        for op, rec in records(data, 8, len(data), False):
-            if op == 0x06:
-                comp, p = read_str(rec, 28)
-                csize = int.from_bytes(rec[p:p + 8], 'little')
-                payload = rec[p + 8:p + 8 + csize]
-                if comp == 'zstd':
-                    from backports import zstd
-                    payload = zstd.decompress(payload)
-                elif comp == 'lz4':
-                    import lz4.frame
-                    payload = lz4.frame.decompress(payload)
-                elif comp:
-                    tail = f'chunk compression {comp!r} not supported; stopped there'
-                    break
-                for iop, irec in records(payload, 0, len(payload), True):
-                    handle(iop, irec)
-            else:
-                handle(op, rec)
-    except Exception as exc:  # noqa: BLE001 - malformed record inside the data
-        tail = f'malformed record ignored ({exc})'
-    known = [m for m in msgs if m[1] in conns]
-    known.sort(key=lambda m: m[0])
-    return list(conns.values()), known, tail
 
 
 # --------------------------------------------------------------------------- metadata
@@ -302,7 +103,7 @@ class BagSource:
     """
 
     def __init__(self, path: Path, storage_id: str, topics: Dict[str, TopicInfo],
-                 storages: List[_Storage], info: dict, warnings: List[str],
+                 storages: List[StorageFile], info: dict, warnings: List[str],
                  tmpdirs: Optional[list] = None, strict: bool = False,
                  compression_mode: str = ''):
         self.path = path
@@ -389,7 +190,7 @@ class BagSource:
             from backports import zstd
             decompress = zstd.decompress
 
-        def keyed(storage: _Storage):
+        def keyed(storage: StorageFile):
             for seq, (ts, conn, raw) in enumerate(storage.messages(wanted, start_ns, end_ns)):
                 yield ts, seq, conn, raw
 
@@ -433,7 +234,7 @@ class BagSource:
     def typestore(self):
         """Type store with the bag's own message definitions, Jazzy for the rest."""
         if self._store is None:
-            self._store = _build_typestore(self._storages, self.warnings)
+            self._store = build_typestore(self._storages, self.warnings)
         return self._store
 
     def deserialize(self, typename: str, raw: bytes) -> object:
@@ -590,93 +391,6 @@ class BagSource:
         return records
 
 
-def _service_event_types(text: str, event_type: str, parse) -> dict:
-    """Types of a service event topic (``pkg/srv/Name_Event``) whose embedded
-    definition is the .srv text (request ``---`` response), as the rosbag2
-    recorder stores it: Name_Request, Name_Response and the Event wrapper
-    (service_msgs/ServiceEventInfo info, Request[<=1] request, Response[<=1] response)."""
-    lines = text.splitlines()
-    try:
-        cut = next(i for i, ln in enumerate(lines) if ln.strip() == '---')
-    except StopIteration:
-        return parse(text, event_type)
-    base = event_type[:-len('_Event')]
-    req, resp = '\n'.join(lines[:cut]) + '\n', '\n'.join(lines[cut + 1:]) + '\n'
-    typs = {}
-    typs.update(parse(req, f'{base}_Request'))
-    typs.update(parse(resp, f'{base}_Response'))
-    typs.update(parse(f'service_msgs/msg/ServiceEventInfo info\n{base}_Request[<=1] request\n'
-                      f'{base}_Response[<=1] response\n', event_type))
-
-    def fix(obj):   # the msg parser files pkg/srv/X under pkg/srv/msg/X
-        if isinstance(obj, str):
-            return obj.replace('/srv/msg/', '/srv/')
-        if isinstance(obj, tuple):
-            return tuple(fix(x) for x in obj)
-        if isinstance(obj, list):
-            return [fix(x) for x in obj]
-        return obj
-    return {fix(k): fix(v) for k, v in typs.items()}
-
-
-def _build_typestore(storages: Sequence[_Storage], warnings: List[str]):
-    """Jazzy-based type store where the bag's embedded definitions win when they
-    parse completely; broken embedded definitions are reported and skipped."""
-    from rosbags.typesys import Stores, get_typestore, get_types_from_idl, get_types_from_msg
-    jazzy = jazzy_typestore()
-    embedded: Dict[str, tuple] = {}
-    seen = set()
-    for storage in storages:
-        for c in storage.conns:
-            if not c.msgdef_format or c.msgtype in seen:
-                continue
-            seen.add(c.msgtype)
-            try:
-                if c.msgdef_format == 'msg' and c.msgtype.endswith('_Event') and '/srv/' in c.msgtype:
-                    typs = _service_event_types(c.msgdef, c.msgtype, get_types_from_msg)
-                elif c.msgdef_format == 'msg':
-                    typs = get_types_from_msg(c.msgdef, c.msgtype)
-                else:
-                    typs = get_types_from_idl(c.msgdef)
-            except Exception as exc:  # noqa: BLE001 - parser errors of several kinds
-                warnings.append(f'embedded definition of {c.msgtype} does not parse ({type(exc).__name__}); '
-                                'using the Jazzy definition')
-                continue
-            for k, v in typs.items():
-                embedded.setdefault(normalize_typename(k), v)
-
-    from rosbags.typesys.base import Nodetype
-
-    def dep(desc):
-        kind, arg = desc
-        if kind == Nodetype.NAME:
-            return arg
-        if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
-            return dep(arg[0])
-        return None
-
-    def deps(fields) -> List[str]:
-        return [d for _name, desc in fields if (d := dep(desc))]
-
-    names = set(embedded) | set(jazzy.fielddefs)
-    complete = {}
-    for name, (consts, fields) in embedded.items():
-        if all(normalize_typename(d) in names for d in deps(fields)):
-            complete[name] = (consts, fields)
-        else:
-            warnings.append(f'embedded definition of {name} references unknown types; using the Jazzy definition')
-    store = get_typestore(Stores.EMPTY)
-    merged = dict(complete)
-    for name, val in jazzy.fielddefs.items():
-        merged.setdefault(name, val)
-    try:
-        store.register(merged)
-    except Exception as exc:  # noqa: BLE001
-        warnings.append(f'embedded definitions conflict ({exc}); using Jazzy definitions only')
-        return jazzy
-    return store
-
-
 # --------------------------------------------------------------------------- opening
 def _open_bag_dir(path: Path, recover: bool, tmpdirs: list, warnings: List[str]):
     """Open one rosbag2 directory: (storage_id, topics, storages, info, compression_mode)."""
@@ -718,21 +432,18 @@ def _open_bag_dir(path: Path, recover: bool, tmpdirs: list, warnings: List[str])
                 raise BagError(f'{f}: cannot decompress ({exc})') from None
             f = plain
         if storage_id == 'sqlite3':
-            storages.append(_open_sqlite(f, tmpdirs, warnings))
+            storages.append(open_sqlite(f, tmpdirs, warnings))
         else:
-            storages.append(_open_mcap(f, recover, warnings))
+            storages.append(open_mcap(f, recover, warnings))
     _check_stored(topics, storages, warnings, path)
     return storage_id, topics, storages, info, ('message' if mode == 'message' else '')
 
 
-def _check_stored(topics: Dict[str, TopicInfo], storages: List[_Storage], warnings: List[str], path: Path) -> None:
+def _check_stored(topics: Dict[str, TopicInfo], storages: List[StorageFile], warnings: List[str], path: Path) -> None:
     stored: Dict[str, int] = {}
     for s in storages:
         for c in s.conns:
-            n = getattr(c.native, 'msgcount', None)
-            if n is None and s._scanned is not None:
-                n = sum(1 for m in s._scanned if m[1] == c.id)
-            stored[c.topic] = stored.get(c.topic, 0) + int(n or 0)
+            stored[c.topic] = stored.get(c.topic, 0) + s.stored_count(c)
             if c.topic not in topics:
                 topics[c.topic] = TopicInfo(c.topic, c.msgtype, None, encoding_of_type(c.msgtype))
                 warnings.append(f'{c.topic}: in the storage file but not in metadata.yaml')
@@ -802,7 +513,7 @@ def read_segments(directory, *, strict: bool = False, allow_empty: bool = True) 
         raise BagError(f'{d}: no {SEGMENT_PREFIX}NNNN directories')
     warnings: List[str] = []
     tmpdirs: list = []
-    storages: List[_Storage] = []
+    storages: List[StorageFile] = []
     topics: Dict[str, TopicInfo] = {}
     storage_id = ''
     start = None
@@ -832,9 +543,9 @@ def read_segments(directory, *, strict: bool = False, allow_empty: bool = True) 
                 for f in files:
                     try:
                         if f.suffix == '.mcap':
-                            st.append(_open_mcap(f, True, warnings))
+                            st.append(open_mcap(f, True, warnings))
                         else:
-                            st.append(_open_sqlite(f, tmpdirs, warnings))
+                            st.append(open_sqlite(f, tmpdirs, warnings))
                     except BagError as exc:
                         warnings.append(f'{seg.name}: open segment unreadable ({exc})')
                 sid = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
