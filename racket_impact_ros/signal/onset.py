@@ -41,7 +41,7 @@ uncertainty is at least 0.3 sample period.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from scipy import signal as sps
@@ -73,6 +73,153 @@ def _fill_nonfinite(z: np.ndarray) -> np.ndarray:
     return np.interp(idx, idx[ok], z[ok])
 
 
+@dataclass
+class _Lobe:
+    """The high-passed response's first lobe near the trigger (sample indices)."""
+
+    peak_index: int     # its extreme
+    peak: float         # its value (m/s^2, signed)
+    sign: float         # +1 or -1
+    last_below: int     # last sample before the peak below max(10 % of the peak, 5 sigma)
+
+
+@dataclass
+class _FitSpan:
+    """Where the kink fit runs and what bounds its onset."""
+
+    last_before: int    # last sample taken to lie before the contact
+    fit_end: int        # last sample of the fit
+    sign: float         # the departure's sign
+    latest_s: float     # the onset is not after this (s, relative to the trigger)
+    fallback: OnsetEstimate
+
+
+def _highpass(z: np.ndarray, u: np.ndarray, fs: float, band_low_hz: float, search_s: float):
+    """Causal 2nd-order high-pass of z (m/s^2), the pre-search samples it ends with (at
+    most 10 ms, or None) and their MAD sigma (m/s^2, 0 without them)."""
+    fc = min(band_low_hz, 0.2 * fs)
+    sos = sps.butter(2, fc, 'highpass', fs=fs, output='sos')
+    hp, _ = sps.sosfilt(sos, z, zi=sps.sosfilt_zi(sos) * z[0])
+    pre = u < -search_s
+    if np.count_nonzero(pre) < 8:
+        return hp, None, 0.0
+    h0 = hp[pre][-max(8, int(0.01 * fs)):]
+    return hp, h0, 1.4826 * float(np.median(np.abs(h0 - np.median(h0))))
+
+
+def _first_lobe(hp: np.ndarray, u: np.ndarray, sigma: float, search_s: float,
+                lookahead_s: float) -> Optional[_Lobe]:
+    """The first excursion beyond 25 % of the largest one in the search region decides the
+    sign; its peak is the extreme before the signal crosses back through zero."""
+    sel = np.flatnonzero((u >= -search_s) & (u <= lookahead_s))
+    if sel.shape[0] < 2:
+        return None
+    big = float(np.max(np.abs(hp[sel])))
+    i1 = int(sel[np.flatnonzero(np.abs(hp[sel]) >= 0.25 * big)[0]])
+    sgn = 1.0 if hp[i1] >= 0 else -1.0
+    rest = sgn * hp[i1:sel[-1] + 1]
+    cross = np.flatnonzero(rest < 0)
+    lobe_end = i1 + (int(cross[0]) if cross.shape[0] else rest.shape[0])
+    ipk = i1 + int(np.argmax(rest[:lobe_end - i1]))
+    pk = float(hp[ipk])
+    thr = max(0.1 * abs(pk), 5.0 * sigma)
+    below = np.flatnonzero(sgn * hp[:ipk] < thr)
+    jc = int(below[-1]) if below.shape[0] else max(ipk - 1, 0)
+    return _Lobe(ipk, pk, sgn, jc)
+
+
+def _departure_span(times_ns: np.ndarray, u: np.ndarray, z: np.ndarray, h0: Optional[np.ndarray],
+                    lobe: _Lobe, fs: float, sigma: float, *, fit_fraction: float, depart_false_rate: float,
+                    depart_fraction: float, baseline_s: float, precursor_s: float) -> Optional[_FitSpan]:
+    """The earliest persistent departure (either sign) from a local linear baseline before
+    the main lobe, and the fit span it sets; None when the baseline is too short."""
+    n = z.shape[0]
+    period = 1.0 / fs
+    jc, ipk, pk = lobe.last_below, lobe.peak_index, lobe.peak
+    b1 = jc - max(int(round(precursor_s * fs)), 2)
+    b0 = max(b1 - max(int(round(baseline_s * fs)), 4), 0)
+    if b1 - b0 < 4:
+        return None
+    cb = np.polyfit(u[b0:b1], z[b0:b1], 1)
+    r = z - np.polyval(cb, u)
+    res = r[b0:b1]
+    sig_b = 1.4826 * float(np.median(np.abs(res - np.median(res))))
+    # first sample from which the residual stays beyond the threshold for m samples;
+    # the threshold holds the false departures per impact at depart_false_rate for
+    # the baseline's sigma estimate and the line's extrapolation (run_threshold)
+    m = max(2, int(round(1e-4 * fs)))
+    us = u[b1:jc + 2]
+    corr = correlation_time(h0) if h0 is not None else 1.0
+    k_d = departure_sigma(us.shape[0], m, b1 - b0, depart_false_rate, corr)
+    ub_mean = u[b0:b1].mean()
+    lev = 1.0 / (b1 - b0) + (us - ub_mean) ** 2 / float(np.sum((u[b0:b1] - ub_mean) ** 2))
+    floor = max(depart_fraction * abs(pk), 1e-9)
+    thr_scan = np.maximum(k_d * sig_b * np.sqrt(1.0 + lev), floor)
+    thr_d = max(k_d * sig_b, floor)
+    act = np.abs(r[b1:jc + 2]) > thr_scan
+    d = jc + 1
+    if act.shape[0] >= m:
+        ds = np.flatnonzero(np.convolve(act.astype(np.int32), np.ones(m, np.int32), 'valid') == m)
+        if ds.shape[0]:
+            d = b1 + int(ds[0])
+    d = min(max(d, b1 + 1), n - 1)
+    sd = 1.0 if r[d] >= 0 else -1.0
+    # departure lobe extreme and fit end
+    lob = sd * r[d:ipk + 1]
+    flip = np.flatnonzero(lob < 0)
+    lob_end = d + (int(flip[0]) if flip.shape[0] else lob.shape[0])
+    ext = float(np.max(lob[:lob_end - d])) if lob_end > d else thr_d
+    above = np.flatnonzero(sd * r[d:lob_end] >= max(fit_fraction * ext, 2.0 * thr_d))
+    jf = d + int(above[0]) if above.shape[0] else max(lob_end - 1, d)
+    jf = max(jf, min(d + 2, n - 1))
+    # the residual is beyond thr_d from sample d on: the contact began before it. When the
+    # kink fit cannot settle (a front that swings both ways within a sample or two), the
+    # departure itself is a better onset than the main lobe's threshold
+    fallback = OnsetEstimate(int(round(times_ns[d] - 0.5e9 * period)), max(period, 1e-4), 'departure', pk, sigma)
+    return _FitSpan(d - 1, jf, sd, float(u[d]), fallback)
+
+
+def _threshold_span(times_ns: np.ndarray, u: np.ndarray, hp: np.ndarray, lobe: _Lobe, fs: float, sigma: float,
+                    fit_fraction: float, low: bool) -> _FitSpan:
+    """The fit span from the main lobe's 10 % threshold (no departure scan): up to the first
+    sample at ``fit_fraction`` of the peak (the peak itself below ``low_rate_hz``)."""
+    n = hp.shape[0]
+    jc, ipk, pk, sgn = lobe.last_below, lobe.peak_index, lobe.peak, lobe.sign
+    above = np.flatnonzero(sgn * hp[jc + 1:ipk + 1] >= fit_fraction * abs(pk))
+    jf = jc + 1 + int(above[0]) if above.shape[0] else ipk
+    jf = ipk if low else max(jf, min(jc + 3, n - 1))
+    fallback = OnsetEstimate(int(times_ns[jc]), max(1.0 / fs, 1e-4), 'threshold', pk, sigma)
+    # the first sample above the 10 % threshold follows the onset
+    return _FitSpan(jc, jf, sgn, float(u[min(jc + 1, n - 1)]), fallback)
+
+
+def _refined_minimum(taus: np.ndarray, sse: np.ndarray) -> Tuple[int, float]:
+    """Index of the grid's least SSE and the parabola-refined tau (s) through it."""
+    k = int(np.argmin(sse))
+    tau = taus[k]
+    if 0 < k < taus.shape[0] - 1:
+        y0, y1, y2 = sse[k - 1], sse[k], sse[k + 1]
+        den = y0 - 2 * y1 + y2
+        if np.isfinite(den) and den > 0:
+            tau = taus[k] + 0.5 * (y0 - y2) / den * (taus[1] - taus[0])
+    return k, float(tau)
+
+
+def _best_kink(uu: np.ndarray, zz: np.ndarray, taus: np.ndarray, low: bool, contact_time_s: float,
+               powers: Sequence[float]):
+    """SSE over taus and shape coefficients of the best-fitting kink: the half-sine template
+    below ``low_rate_hz``, else the ramp power (ideal half-sine force at a rigid point: 1;
+    Hertzian contact, dispersive bending-wave arrival: smoother) of least SSE."""
+    if low:
+        return _kink_fit(uu, zz, taus, contact_time_s, 1.0)
+    best = None
+    for pw in powers:
+        sse_p, coef_p = _kink_fit(uu, zz, taus, None, pw)
+        if sse_p is not None and (best is None or np.min(sse_p) < np.min(best[0])):
+            best = (sse_p, coef_p)
+    return best if best is not None else (None, None)
+
+
 def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, *,
                band_low_hz: float = 60.0, fit_fraction: float = 0.3, search_s: float = 0.006,
                lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 5000.0,
@@ -89,89 +236,20 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     z = _fill_nonfinite(np.asarray(z, dtype=np.float64))
     u = (times_ns - trigger_ns).astype(np.float64) * 1e-9
     period = 1.0 / fs
-    fc = min(band_low_hz, 0.2 * fs)
-    sos = sps.butter(2, fc, 'highpass', fs=fs, output='sos')
-    zi = sps.sosfilt_zi(sos) * z[0]
-    hp, _ = sps.sosfilt(sos, z, zi=zi)
-    pre = u < -search_s
-    if np.count_nonzero(pre) >= 8:
-        h0 = hp[pre][-max(8, int(0.01 * fs)):]
-        sigma = 1.4826 * float(np.median(np.abs(h0 - np.median(h0))))
-    else:
-        h0, sigma = None, 0.0
-    sel = np.flatnonzero((u >= -search_s) & (u <= lookahead_s))
-    if sel.shape[0] < 2:
+    hp, h0, sigma = _highpass(z, u, fs, band_low_hz, search_s)
+    lobe = _first_lobe(hp, u, sigma, search_s, lookahead_s)
+    if lobe is None:
         return None
-    # first lobe: the first excursion beyond 25 % of the largest one decides the sign,
-    # its peak is the maximum before the signal crosses back through zero
-    big = float(np.max(np.abs(hp[sel])))
-    i1 = int(sel[np.flatnonzero(np.abs(hp[sel]) >= 0.25 * big)[0]])
-    sgn = 1.0 if hp[i1] >= 0 else -1.0
-    rest = sgn * hp[i1:sel[-1] + 1]
-    cross = np.flatnonzero(rest < 0)
-    lobe_end = i1 + (int(cross[0]) if cross.shape[0] else rest.shape[0])
-    ipk = i1 + int(np.argmax(rest[:lobe_end - i1]))
-    pk = float(hp[ipk])
-    thr = max(0.1 * abs(pk), 5.0 * sigma)
-    below = np.flatnonzero(sgn * hp[:ipk] < thr)
-    jc = int(below[-1]) if below.shape[0] else max(ipk - 1, 0)
-    fallback = OnsetEstimate(int(times_ns[jc]), max(period, 1e-4), 'threshold', pk, sigma)
     low = fs < low_rate_hz
-    # earliest departure (either sign) before the main lobe: residual from a local
-    # linear baseline, start of the active run that ends in the main rise
-    nb0 = int(round(baseline_s * fs))
-    b1 = jc - max(int(round(precursor_s * fs)), 2)
-    b0 = max(b1 - max(nb0, 4), 0)
-    if b1 - b0 >= 4 and not low:
-        cb = np.polyfit(u[b0:b1], z[b0:b1], 1)
-        r = z - np.polyval(cb, u)
-        res = r[b0:b1]
-        sig_b = 1.4826 * float(np.median(np.abs(res - np.median(res))))
-        # first sample from which the residual stays beyond the threshold for m samples;
-        # the threshold holds the false departures per impact at depart_false_rate for
-        # the baseline's sigma estimate and the line's extrapolation (run_threshold)
-        m = max(2, int(round(1e-4 * fs)))
-        us = u[b1:jc + 2]
-        corr = correlation_time(h0) if h0 is not None else 1.0
-        k_d = departure_sigma(us.shape[0], m, b1 - b0, depart_false_rate, corr)
-        ub_mean = u[b0:b1].mean()
-        lev = 1.0 / (b1 - b0) + (us - ub_mean) ** 2 / float(np.sum((u[b0:b1] - ub_mean) ** 2))
-        floor = max(depart_fraction * abs(pk), 1e-9)
-        thr_scan = np.maximum(k_d * sig_b * np.sqrt(1.0 + lev), floor)
-        thr_d = max(k_d * sig_b, floor)
-        act = np.abs(r[b1:jc + 2]) > thr_scan
-        if act.shape[0] >= m:
-            run = np.convolve(act.astype(np.int32), np.ones(m, np.int32), 'valid') == m
-            ds = np.flatnonzero(run)
-            d = b1 + int(ds[0]) if ds.shape[0] else jc + 1
-        else:
-            d = jc + 1
-        d = min(max(d, b1 + 1), n - 1)
-        sd = 1.0 if r[d] >= 0 else -1.0
-        # departure lobe extreme and fit end
-        lob = sd * r[d:ipk + 1]
-        flip = np.flatnonzero(lob < 0)
-        lob_end = d + (int(flip[0]) if flip.shape[0] else lob.shape[0])
-        ext = float(np.max(lob[:lob_end - d])) if lob_end > d else thr_d
-        above = np.flatnonzero(sd * r[d:lob_end] >= max(fit_fraction * ext, 2.0 * thr_d))
-        jf = d + int(above[0]) if above.shape[0] else max(lob_end - 1, d)
-        jf = max(jf, min(d + 2, n - 1))
-        jc, sgn = d - 1, sd
-        latest = u[d]      # the residual is beyond thr_d from sample d on: the contact began before it
-        # when the kink fit cannot settle (a front that swings both ways within a sample
-        # or two), the departure itself is a better onset than the main lobe's threshold
-        fallback = OnsetEstimate(int(round(times_ns[d] - 0.5e9 * period)), max(period, 1e-4), 'departure', pk, sigma)
-    else:
-        latest = u[min(jc + 1, n - 1)]   # the first sample above the 10 % threshold follows the onset
-        above = np.flatnonzero(sgn * hp[jc + 1:ipk + 1] >= fit_fraction * abs(pk))
-        jf = jc + 1 + int(above[0]) if above.shape[0] else ipk
-        jf = max(jf, min(jc + 3, n - 1))
-    n_pre = max(int(round(fit_pre_s * fs)), 4)
-    j0 = max(jc - n_pre, 0)
-    if low:
-        jf = ipk
+    span = None if low else _departure_span(
+        times_ns, u, z, h0, lobe, fs, sigma, fit_fraction=fit_fraction, depart_false_rate=depart_false_rate,
+        depart_fraction=depart_fraction, baseline_s=baseline_s, precursor_s=precursor_s)
+    if span is None:
+        span = _threshold_span(times_ns, u, hp, lobe, fs, sigma, fit_fraction, low)
+    jc, jf = span.last_before, span.fit_end
+    j0 = max(jc - max(int(round(fit_pre_s * fs)), 4), 0)
     if jf - j0 + 1 < 5:
-        return fallback
+        return span.fallback
     uu = u[j0:jf + 1]
     zz = z[j0:jf + 1]
     # tau grid at 1/8 sample
@@ -179,49 +257,30 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
         tlo, thi = u[jc] - 0.5 * period, u[min(jc + 1, n - 1)]
     else:
         tlo = max(u[jc] - 0.5e-3, u[min(j0 + 2, jf)])
-        thi = min(u[max(jf - 1, jc)], latest)
+        thi = min(u[max(jf - 1, jc)], span.latest_s)
     if thi <= tlo:
-        return fallback
+        return span.fallback
     taus = np.arange(tlo, thi + 1e-12, period / 8.0)
     if taus.shape[0] < 3:
-        return fallback
-    if low:
-        sse, coef = _kink_fit(uu, zz, taus, contact_time_s, 1.0)
-        power = 1.0
-    else:
-        # departure shape: ramp (ideal half-sine force at a rigid point) or a smoother
-        # power (Hertzian contact, dispersive bending-wave arrival): least SSE wins
-        best = None
-        for pw in powers:
-            sse_p, coef_p = _kink_fit(uu, zz, taus, None, pw)
-            if sse_p is None:
-                continue
-            if best is None or np.min(sse_p) < np.min(best[0]):
-                best = (sse_p, coef_p, pw)
-        sse, coef, power = best if best is not None else (None, None, 1.0)
-    k = int(np.argmin(sse))
-    tau = taus[k]
-    if 0 < k < taus.shape[0] - 1:
-        y0, y1, y2 = sse[k - 1], sse[k], sse[k + 1]
-        den = y0 - 2 * y1 + y2
-        if np.isfinite(den) and den > 0:
-            tau = taus[k] + 0.5 * (y0 - y2) / den * (taus[1] - taus[0])
-    if not np.isfinite(tau) or not np.isfinite(sse[k]) or (np.sign(coef[k]) != sgn and coef[k] != 0):
-        return fallback
+        return span.fallback
+    sse, coef = _best_kink(uu, zz, taus, low, contact_time_s, powers)
+    if sse is None:
+        return span.fallback
+    k, tau = _refined_minimum(taus, sse)
+    if not np.isfinite(tau) or not np.isfinite(sse[k]) or (np.sign(coef[k]) != span.sign and coef[k] != 0):
+        return span.fallback
     dof = max(uu.shape[0] - 4, 1)
     var = max(float(sse[k]) / dof, 1e-12)
     inside = taus[sse <= sse[k] + var]
-    hw = 0.5 * float(inside[-1] - inside[0]) if inside.shape[0] else period
-    unc = max(hw, period / 8.0)
+    unc = max(0.5 * float(inside[-1] - inside[0]) if inside.shape[0] else period, period / 8.0)
     if low:
         unc = max(unc, 0.3 * period)
     # a dropout around the onset: the contact start lies somewhere in the gap
-    gaps = np.flatnonzero(np.diff(times_ns[j0:jf + 1]) > 1.5 * period * 1e9)
-    if gaps.shape[0]:
-        gl = float(np.max(np.diff(times_ns[j0:jf + 1]))) * 1e-9
-        unc = max(unc, 0.5 * gl)
+    steps = np.diff(times_ns[j0:jf + 1])
+    if np.any(steps > 1.5 * period * 1e9):
+        unc = max(unc, 0.5 * float(np.max(steps)) * 1e-9)
     return OnsetEstimate(int(round(trigger_ns + tau * 1e9)), float(unc),
-                         'halfsine_fit' if low else 'ramp_fit', pk, sigma)
+                         'halfsine_fit' if low else 'ramp_fit', lobe.peak, sigma)
 
 
 def _kink_fit(u: np.ndarray, z: np.ndarray, taus: np.ndarray, tc: Optional[float], power: float = 1.0):
