@@ -90,4 +90,9 @@ def _departure_sigma(n_scan: float, run: float, n_fit: float, false_rate: float)
     target = np.log(false_rate)
     if log_rate(K_MIN) <= target:           # even k = K_MIN is rare enough
         return K_MIN
+    if log_rate(K_MAX) > target:
+        # a baseline of a few samples: its sigma may come out near zero, so that no k in the
+        # bracket reaches the wanted rate; the strictest one leaves such a scan to find
+        # only departures far beyond any noise
+        return K_MAX
     return float(optimize.brentq(lambda k: log_rate(k) - target, K_MIN, K_MAX, xtol=1e-10))

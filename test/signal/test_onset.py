@@ -81,3 +81,16 @@ def test_noise_alone_does_not_make_an_early_departure():
     onsets = np.array([pick_onset(*_noisy_steep_rise(4.5, rng), int(0.3e-3 * 1e9), FS_HZ).onset_ns
                        for _ in range(1000)])
     assert np.count_nonzero(onsets < -0.1e6) == 0, np.sort(onsets)[:5]
+
+
+@pytest.mark.parametrize('lead_s', [0.0027, 0.0028, 0.0029, 0.003, 0.004])
+def test_a_window_starting_just_before_the_rise_gives_an_onset(lead_s):
+    """A stream that starts a few ms before an impact leaves the departure scan a baseline of
+    a handful of samples (its MAD sigma may come out near zero): the picker still returns an
+    onset near the rise (it used to raise from the threshold's root finder)."""
+    rng = np.random.default_rng(5)
+    t_ns, z = _noisy_steep_rise(0.5, rng)
+    keep = t_ns >= -lead_s * 1e9
+    est = pick_onset(t_ns[keep], z[keep], int(0.3e-3 * 1e9), FS_HZ)
+    assert est is not None
+    assert abs(est.onset_ns * 1e-9) < 0.1e-3, est

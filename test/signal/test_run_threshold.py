@@ -87,3 +87,13 @@ def test_correlation_time_matches_the_estimators_kernel_and_the_ar1_closed_form(
     for j in range(1, e.size):
         ar[j] = phi * ar[j - 1] + e[j]
     assert correlation_time(ar) == pytest.approx((1 + phi) / (1 - phi), rel=0.1)
+
+
+@pytest.mark.parametrize('n_b', [4, 6, 10])
+def test_a_baseline_of_a_few_samples_gets_the_strictest_threshold(n_b):
+    """With a handful of baseline samples the MAD sigma can be near zero, and no k in the
+    bracket reaches 1e-4 false departures: the threshold is the bracket's top, not an error,
+    and it does not fall as the baseline shrinks."""
+    k = departure_sigma(100, 2, n_b, 1e-4)
+    assert np.isfinite(k) and k == departure_sigma(100, 2, 4, 1e-4)
+    assert k >= departure_sigma(100, 2, 20, 1e-4)
