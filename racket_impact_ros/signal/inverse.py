@@ -261,6 +261,17 @@ class _Prep:
     lag_step: int = 1
 
 
+@dataclass
+class _Starts:
+    """Where the fit starts: the grid's best point and its runner-up (full parameter vectors)."""
+
+    theta: np.ndarray               # the best point
+    amplitude_ok: bool              # its profiled amplitude (the speed) came out positive
+    best_cost: float                # its location profile's cost
+    second: Optional[np.ndarray]    # the runner-up, or None
+    second_cost: float              # its profile cost (nan without one)
+
+
 #: a location sigma above this fraction of the location range, or a speed sigma above this
 #: fraction of the speed, is wide
 WIDE_SIGMA_FRACTION = 0.25
@@ -498,76 +509,21 @@ class ImpactEstimator:
 
     # ------------------------------------------------------------------ data
     def _prepare(self, name: str, times, accel, fs_given, flags: List[str]) -> Optional[_Prep]:
-        try:
-            t = np.asarray(times, dtype=float).reshape(-1)
-            a = np.asarray(accel, dtype=float)
-        except (TypeError, ValueError):
-            flags.append(f'unusable_sensor:{name}')
+        """One sensor's window made ready for the fit (flags appended to ``flags``; None when
+        the sensor cannot be used): clean samples on a gap-free time axis, the analysis
+        low-pass, the retained fit samples (away from filled samples and the filter's edges,
+        decimated to about ``analysis_rate_hz``), the velocity integral, and the data with
+        the baseline basis projected out."""
+        clean = self._clean_samples(name, times, accel, fs_given, flags)
+        if clean is None:
             return None
-        if a.ndim == 2 and a.shape[1] == 3:
-            a = a[:, SHOCK_AXIS]
-        a = a.reshape(-1)
-        if t.size == a.size:
-            keep = self.input_mask(t, fs_given)
-            t, a = t[keep], a[keep]
-        if t.size != a.size or t.size < 16:
-            flags.append(f'unusable_sensor:{name}')
-            if t.size < 16:
-                flags.append('short_window')
-            return None
-        good = np.isfinite(t) & np.isfinite(a)
-        if not np.all(good):
-            flags.append('nan_samples')
-            if good.sum() < 0.8 * good.size:
-                flags.append(f'unusable_sensor:{name}')
-                return None
-        t_all, a_all = t, a
-        if np.any(np.diff(t_all[np.isfinite(t_all)]) <= 0):
-            flags.append('unsorted_times')
-            order = np.argsort(np.where(np.isfinite(t_all), t_all, np.inf), kind='stable')
-            t_all, a_all, good = t_all[order], a_all[order], good[order]
-            keep = np.concatenate([[True], np.diff(t_all) > 0]) | ~np.isfinite(t_all)
-            t_all, a_all, good = t_all[keep], a_all[keep], good[keep] & keep[keep]
-        tg = t_all[good]
-        if tg.size < 16:
-            flags.append(f'unusable_sensor:{name}')
-            return None
-        fs = sample_rate_hz(fs_given, tg)
-        if not (math.isfinite(fs) and fs > 0):
-            flags.append(f'unusable_sensor:{name}')
-            return None
-        clipped = self._clipped(a_all, good)
-        if clipped.any():
-            # range saturation: the clipped samples carry no amplitude information;
-            # they are treated as missing (and, in the velocity domain, the unknown
-            # area they hide becomes a free velocity step after the run)
-            flags.append(f'saturated:{name}')
-            good = good & ~clipped
-            tg = t_all[good]
-            if tg.size < 16:
-                flags.append(f'unusable_sensor:{name}')
-                return None
-        # a gap-free copy for the filter: linear fill of the missing samples on the
-        # finite times; samples near a fill are not used for the fit.
-        ag = np.interp(t_all, tg, a_all[good]) if not np.all(good) else a_all
-        t_lin = t_all
-        if not np.all(np.isfinite(t_lin)):
-            t_lin = t_all[np.isfinite(t_all)]
-            ag = ag[np.isfinite(t_all)]
-            good = good[np.isfinite(t_all)]
-        fc = self.lowpass_hz
-        if fs < self.min_sample_rate_hz:
-            flags.append('low_sample_rate')
-        if fc >= 0.45 * fs:
-            fc = 0.45 * fs
-            if 'low_sample_rate' not in flags:
-                flags.append('low_sample_rate')
+        t_lin, ag, good, fs = clean
+        fc = self._analysis_cutoff(fs, flags)
         sos, zi = self._lowpass(fs, fc)
         try:
             yf = zero_phase_filter(sos, zi, ag - ag[0]) + ag[0]
         except ValueError:
-            flags.append(f'unusable_sensor:{name}')
-            flags.append('short_window')
+            flags.extend((f'unusable_sensor:{name}', 'short_window'))
             return None
         bad_near = ~good
         if bad_near.any():
@@ -599,37 +555,112 @@ class ImpactEstimator:
                 yf = yf - float(np.mean(yf[pre]))
             yf = cumtrapz(yf, np.diff(t_lin))
         yw = yf[idx]
-        # baseline: cosines up to baseline_hz over the window (plus, for the
-        # velocity, a linear term: a constant acceleration such as gravity or bias)
-        span = t_hi - t_lo
-        nb = int(math.ceil(2.0 * span * self.baseline_hz)) + 1
-        z = (tw - t_lo) / span
-        if self.domain == 'velocity':
-            # the swing's acceleration is smooth over the window (< 30 Hz over a few
-            # tens of ms): a quadratic velocity covers it; cosines would also absorb
-            # the impulse's velocity step, which is the speed information
-            cols = [np.vander(2.0 * z - 1.0, self.baseline_degree + 1, increasing=True)]
-            # a free step after each masked run inside the window (its hidden area)
-        else:
-            cols = [np.cos(np.pi * np.outer(z, np.arange(nb)))]
-        if self.domain == 'velocity':
-            for a0, a1 in true_runs(bad_near):
-                if a1 < t_lin.size and t_lo < t_lin[a1] < t_hi:
-                    cols.append((tw >= t_lin[a1]).astype(float)[:, None])
-        base = np.concatenate(cols, axis=1)
-        q, rr = np.linalg.qr(base)
-        keep = np.abs(np.diag(rr)) > 1e-9 * max(np.abs(np.diag(rr)).max(), 1e-300)
-        q = q[:, keep]
+        q = self._baseline_basis(tw, t_lo, t_hi, t_lin, bad_near)
         y = yw - q @ (q.T @ yw)
-        # noise from the samples before any possible onset
-        noise = math.nan
-        if pre.sum() >= 8:
-            tp, yp = t_lin[pre], yf[pre]
-            coeff = np.polyfit(tp - tp.mean(), yp, 2 if self.domain == 'velocity' else 1)
-            noise = float(np.std(yp - np.polyval(coeff, tp - tp.mean())))
         post = tw > self.max_onset_shift_s
         signal_rms = float(np.sqrt(np.mean(y[post] ** 2))) if post.any() else 0.0
-        return _Prep(name, tw, y, q, noise, signal_rms, step)
+        return _Prep(name, tw, y, q, self._pre_onset_noise(t_lin[pre], yf[pre]), signal_rms, step)
+
+    def _clean_samples(self, name: str, times, accel, fs_given, flags: List[str]):
+        """The window's shock-axis samples inside the input horizon, sorted and de-duplicated,
+        on a finite time axis: (times s, acceleration m/s^2 with the missing, non-finite and
+        clipped samples filled linearly, mask of the real ones, sample rate Hz); None (and
+        ``unusable_sensor:<name>``) when too few are left."""
+        try:
+            t = np.asarray(times, dtype=float).reshape(-1)
+            a = np.asarray(accel, dtype=float)
+        except (TypeError, ValueError):
+            flags.append(f'unusable_sensor:{name}')
+            return None
+        if a.ndim == 2 and a.shape[1] == 3:
+            a = a[:, SHOCK_AXIS]
+        a = a.reshape(-1)
+        if t.size == a.size:
+            keep = self.input_mask(t, fs_given)
+            t, a = t[keep], a[keep]
+        if t.size != a.size or t.size < 16:
+            flags.append(f'unusable_sensor:{name}')
+            if t.size < 16:
+                flags.append('short_window')
+            return None
+        good = np.isfinite(t) & np.isfinite(a)
+        if not np.all(good):
+            flags.append('nan_samples')
+            if good.sum() < 0.8 * good.size:
+                flags.append(f'unusable_sensor:{name}')
+                return None
+        if np.any(np.diff(t[np.isfinite(t)]) <= 0):
+            flags.append('unsorted_times')
+            order = np.argsort(np.where(np.isfinite(t), t, np.inf), kind='stable')
+            t, a, good = t[order], a[order], good[order]
+            keep = np.concatenate([[True], np.diff(t) > 0]) | ~np.isfinite(t)
+            t, a, good = t[keep], a[keep], good[keep] & keep[keep]
+        if np.count_nonzero(good) < 16:
+            flags.append(f'unusable_sensor:{name}')
+            return None
+        fs = sample_rate_hz(fs_given, t[good])
+        if not (math.isfinite(fs) and fs > 0):
+            flags.append(f'unusable_sensor:{name}')
+            return None
+        clipped = self._clipped(a, good)
+        if clipped.any():
+            # range saturation: the clipped samples carry no amplitude information;
+            # they are treated as missing (and, in the velocity domain, the unknown
+            # area they hide becomes a free velocity step after the run)
+            flags.append(f'saturated:{name}')
+            good = good & ~clipped
+            if np.count_nonzero(good) < 16:
+                flags.append(f'unusable_sensor:{name}')
+                return None
+        # a gap-free copy for the filter: linear fill of the missing samples on the
+        # finite times; samples near a fill are not used for the fit
+        filled = np.interp(t, t[good], a[good]) if not np.all(good) else a
+        finite = np.isfinite(t)
+        if not np.all(finite):
+            return t[finite], filled[finite], good[finite], fs
+        return t, filled, good, fs
+
+    def _analysis_cutoff(self, fs: float, flags: List[str]) -> float:
+        """The low-pass cut-off (Hz) at rate fs (Hz): ``lowpass_hz``, at most 0.45 fs;
+        'low_sample_rate' below ``min_sample_rate_hz`` or when capped."""
+        fc = self.lowpass_hz
+        if fs < self.min_sample_rate_hz:
+            flags.append('low_sample_rate')
+        if fc >= 0.45 * fs:
+            fc = 0.45 * fs
+            if 'low_sample_rate' not in flags:
+                flags.append('low_sample_rate')
+        return fc
+
+    def _baseline_basis(self, tw: np.ndarray, t_lo: float, t_hi: float, t_lin: np.ndarray,
+                        bad_near: np.ndarray) -> np.ndarray:
+        """Orthonormal columns (len(tw), nb) of the baseline projected off data and model at
+        the fit times tw (s): in velocity a polynomial of ``baseline_degree`` (the swing's
+        acceleration is smooth over the window: < 30 Hz over a few tens of ms; cosines would
+        also absorb the impulse's velocity step, which is the speed information) plus a free
+        step after each masked run inside the window (the area it hides); in acceleration
+        cosines up to ``baseline_hz``."""
+        span = t_hi - t_lo
+        z = (tw - t_lo) / span
+        if self.domain == 'velocity':
+            cols = [np.vander(2.0 * z - 1.0, self.baseline_degree + 1, increasing=True)]
+            for _, a1 in true_runs(bad_near):
+                if a1 < t_lin.size and t_lo < t_lin[a1] < t_hi:
+                    cols.append((tw >= t_lin[a1]).astype(float)[:, None])
+        else:
+            nb = int(math.ceil(2.0 * span * self.baseline_hz)) + 1
+            cols = [np.cos(np.pi * np.outer(z, np.arange(nb)))]
+        q, rr = np.linalg.qr(np.concatenate(cols, axis=1))
+        return q[:, np.abs(np.diag(rr)) > 1e-9 * max(np.abs(np.diag(rr)).max(), 1e-300)]
+
+    def _pre_onset_noise(self, tp: np.ndarray, yp: np.ndarray) -> float:
+        """Noise sigma of the processed data before any possible onset (times tp s, values
+        yp): the residual of a low-order polynomial (quadratic in velocity, linear in
+        acceleration); nan with fewer than 8 samples."""
+        if tp.size < 8:
+            return math.nan
+        coeff = np.polyfit(tp - tp.mean(), yp, 2 if self.domain == 'velocity' else 1)
+        return float(np.std(yp - np.polyval(coeff, tp - tp.mean())))
 
     def _clipped(self, a: np.ndarray, good: np.ndarray) -> np.ndarray:
         """Samples clipped at the sensor's range (``window_math.clipped_samples``)."""
@@ -1044,82 +1075,28 @@ class ImpactEstimator:
 
     def _fit(self, preps: List[_Prep], flags: List[str], start: float,
              on_solution: Optional[SolutionCallback] = None) -> Estimate:
+        """Grid start, reweighted refinement, the runner-up's challenge, covariance (with the
+        consistency check's systematic part) and quality flags; ``start`` is the
+        ``time.perf_counter()`` the estimate began at."""
         sigma0 = {p.name: self._initial_sigma(p) for p in preps}
         if all(math.isfinite(p.noise) and p.noise > 0 and p.signal_rms < 3.0 * p.noise for p in preps):
             flags.append('low_snr')
-        cost, xg, shifts, speed, yy, alphas = self._grid(preps, sigma0)
-        vlo, vhi = self.bounds_speed_mps
-        flat = int(np.argmin(cost))
-        ia, iv, ig, isft = np.unravel_index(flat, cost.shape)
-        counter = [0]
-        ngain = 2 * len(preps)
-
-        def start_point(ia, iv, ig, isft):
-            th = np.zeros(6 + ngain)
-            th[:5] = [xg[ig], float(np.clip(speed[ia, iv, ig, isft], vlo, vhi)), shifts[isft], alphas[ia], 1.0]
-            if not speed[ia, iv, ig, isft] > 0:
-                th[1] = math.sqrt(vlo * vhi)
-            return th
-
-        theta0 = start_point(ia, iv, ig, isft)
-        if not speed[ia, iv, ig, isft] > 0:
+        starts = self._grid_starts(preps, sigma0)
+        if not starts.amplitude_ok:
             flags.append('low_snr')
-        # second candidate: best local minimum of the location profile far enough away
-        prof = cost.min(axis=(0, 1, 3))
-        second = None
-        locmin = [g for g in range(prof.size)
-                  if (g == 0 or prof[g] <= prof[g - 1]) and (g == prof.size - 1 or prof[g] <= prof[g + 1])]
-        far = [g for g in locmin if abs(xg[g] - xg[ig]) >= self.ambiguity_separation_m]
-        if far:
-            g2 = min(far, key=lambda g: prof[g])
-            sub = cost[:, :, g2, :]
-            ia2, iv2, is2 = np.unravel_index(int(np.argmin(sub)), sub.shape)
-            second = (g2, start_point(ia2, iv2, g2, is2))
+        counter = [0]
         # start weights: each sensor's residual at the grid's best point (the
         # grid's own weights, noise + mismatch_fraction x signal, are a guess
         # that is often 10x off for the model's real mismatch; starting from the
         # residuals makes the reweighted fit a short polish, not a second fit)
-        sigma_start, tau_start = self._start_weights(preps, theta0, counter)
-        res, sigma, stats = self._refine(preps, sigma_start, theta0, counter, tau0=tau_start,
+        sigma_start, tau_start = self._start_weights(preps, starts.theta, counter)
+        res, sigma, stats = self._refine(preps, sigma_start, starts.theta, counter, tau0=tau_start,
                                          first_max_iter=self.first_pass_max_iter)
-        chi_best = self._chi2_eff(preps, stats, sigma, res.theta)
-        alternatives = []
-        told = None   # the solution on_solution was given
-        if second is not None:
-            # refine the runner-up only when the grid says it could compete:
-            # grid cost difference in tau-inflated units of the first fit's weights
-            tau_mean = float(np.mean([st['tau'] for st in stats.values()]))
-            dof_tot = sum(st['dof'] for st in stats.values())
-            s2 = max(prof[ig] / dof_tot, 1e-300)
-            delta_grid = (prof[second[0]] - prof[ig]) / (s2 * tau_mean)
-            if delta_grid < 4.0 * self.ambiguity_chi2 + 10.0:
-                if on_solution is not None:
-                    # the best fit stands unless the runner-up beats it (about two times in three):
-                    # the caller's work on it starts now, beside the runner-up's refit
-                    told = res
-                    on_solution(float(res.theta[0]), float(res.theta[1]), self._covariance(preps, res.theta, stats)[1])
-                # the runner-up with the best's final weights (one fit), so that
-                # the two costs compare directly
-                tau_best = {n: st['tau'] for n, st in stats.items()}
-                res2, _, stats2 = self._refine(preps, sigma, second[1], counter, tau0=tau_best, reweight=0)
-                chi2_alt = self._chi2_eff(preps, stats2, sigma, res2.theta)
-                if chi2_alt < chi_best:
-                    # the runner-up wins: reweight it on its own residuals
-                    res, sigma, stats, res2 = (*self._refine(preps, sigma, res2.theta, counter,
-                                                             tau0={n: st['tau'] for n, st in stats2.items()}), res)
-                    chi_best = self._chi2_eff(preps, stats, sigma, res.theta)
-                    chi2_alt = self._chi2_eff(preps, self._stats(preps, res2.theta, res2.pieces), sigma, res2.theta)
-                delta = chi2_alt - chi_best
-                if abs(res2.theta[0] - res.theta[0]) >= 0.5 * self.ambiguity_separation_m \
-                        and delta < self.ambiguity_chi2:
-                    flags.append('multimodal')
-                    alternatives.append(dict(location_m=float(res2.theta[0]),
-                                             relative_speed_mps=float(res2.theta[1]),
-                                             onset_shift_s=float(res2.theta[2]), delta_chi2=float(delta)))
+        res, sigma, stats, alternatives, told = self._challenge(preps, starts, res, sigma, stats, counter,
+                                                                on_solution, flags)
         theta = res.theta
         cov_all, statistical, singular, cond = self._covariance(preps, theta, stats)
         cov = statistical.copy()
-        prior = self._layout(preps)[1]
         if on_solution is not None and res is not told:
             on_solution(float(theta[0]), float(theta[1]), statistical.copy())
         consistency = self._consistency(preps, stats, theta, counter) if self.consistency_check else {}
@@ -1134,24 +1111,8 @@ class ImpactEstimator:
             if consistency['inconsistent']:
                 flags.append('inconsistent_sensors')
         sig = np.sqrt(np.diag(cov))
-        lo, hi = self.bounds_location_m
-        span_x = hi - lo
-        tolx = 1e-3 * span_x
-        at_bound = bool(theta[0] <= lo + tolx or theta[0] >= hi - tolx
-                        or theta[1] <= vlo * (1 + 1e-3) or theta[1] >= vhi * (1 - 1e-3))
-        shift_at_bound = bool(self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3))
-        flags.extend(name for name, on in (('at_bound', at_bound), ('shift_at_bound', shift_at_bound)) if on)
-        conditioning = conditioning_flag(singular or cond > 1e10, sig[:2], np.sqrt(np.diag(statistical)[:2]),
-                                         float(theta[1]), span_x, pinned=at_bound or shift_at_bound)
-        if conditioning:
-            flags.append(conditioning)
-        converged = bool(res.success and res.status > 0 and np.all(np.isfinite(theta)))
-        if not converged:
-            flags.append('not_converged')
-        for name, st in stats.items():
-            if st['rel'] > self.high_residual_fraction:
-                flags += ['high_residual', f'high_residual:{name}']
-        nuisance = self._nuisance_report(preps, theta, cov_all, prior, flags)
+        converged = self._quality_flags(res, stats, sig, statistical, singular or cond > 1e10, flags)
+        nuisance = self._nuisance_report(preps, theta, cov_all, self._layout(preps)[1], flags)
         dof_tot = sum(st['dof'] for st in stats.values())
         chi2 = sum(st['rss'] / sigma[n] ** 2 for n, st in stats.items()) / max(dof_tot, 1)
         residual_rms = {s: math.nan for s in self.sensors}
@@ -1166,6 +1127,100 @@ class ImpactEstimator:
             sensors_used=tuple(p.name for p in preps), alternatives=tuple(alternatives),
             chi2_per_dof=float(chi2), correlation_time_samples={n: st['tau'] for n, st in stats.items()},
             elapsed_s=time.perf_counter() - start, nuisance=nuisance, statistical_covariance=statistical)
+
+    def _grid_starts(self, preps: List[_Prep], sigma0: Dict[str, float]) -> _Starts:
+        """The grid's best point and, when there is one, the best local minimum of its
+        location profile at least ``ambiguity_separation_m`` away, as full parameter vectors."""
+        cost, xg, shifts, speed, _, alphas = self._grid(preps, sigma0)
+        vlo, vhi = self.bounds_speed_mps
+        ngain = 2 * len(preps)
+
+        def start_point(ia, iv, ig, isft):
+            th = np.zeros(6 + ngain)
+            th[:5] = [xg[ig], float(np.clip(speed[ia, iv, ig, isft], vlo, vhi)), shifts[isft], alphas[ia], 1.0]
+            if not speed[ia, iv, ig, isft] > 0:
+                th[1] = math.sqrt(vlo * vhi)
+            return th
+
+        ia, iv, ig, isft = np.unravel_index(int(np.argmin(cost)), cost.shape)
+        prof = cost.min(axis=(0, 1, 3))
+        locmin = [g for g in range(prof.size)
+                  if (g == 0 or prof[g] <= prof[g - 1]) and (g == prof.size - 1 or prof[g] <= prof[g + 1])]
+        far = [g for g in locmin if abs(xg[g] - xg[ig]) >= self.ambiguity_separation_m]
+        second = None
+        if far:
+            g2 = min(far, key=lambda g: prof[g])
+            sub = cost[:, :, g2, :]
+            ia2, iv2, is2 = np.unravel_index(int(np.argmin(sub)), sub.shape)
+            second = start_point(ia2, iv2, g2, is2)
+            second_cost = float(prof[g2])
+        return _Starts(start_point(ia, iv, ig, isft), bool(speed[ia, iv, ig, isft] > 0), float(prof[ig]),
+                       second, second_cost if second is not None else math.nan)
+
+    def _challenge(self, preps: List[_Prep], starts: _Starts, res: LMResult, sigma: Dict[str, float], stats,
+                   counter: list, on_solution: Optional[SolutionCallback], flags: List[str]):
+        """The runner-up start refined when the grid says it could compete; it replaces the
+        best fit when its chi^2 is lower, and is reported as an alternative ('multimodal')
+        when it lies apart and within ``ambiguity_chi2``. Returns (fit, sigma, stats,
+        alternatives, the fit on_solution was already given or None)."""
+        if starts.second is None:
+            return res, sigma, stats, [], None
+        # grid cost difference in tau-inflated units of the first fit's weights
+        tau_mean = float(np.mean([st['tau'] for st in stats.values()]))
+        dof_tot = sum(st['dof'] for st in stats.values())
+        s2 = max(starts.best_cost / dof_tot, 1e-300)
+        if (starts.second_cost - starts.best_cost) / (s2 * tau_mean) >= 4.0 * self.ambiguity_chi2 + 10.0:
+            return res, sigma, stats, [], None
+        told = None
+        if on_solution is not None:
+            # the best fit stands unless the runner-up beats it (about two times in three):
+            # the caller's work on it starts now, beside the runner-up's refit
+            told = res
+            on_solution(float(res.theta[0]), float(res.theta[1]), self._covariance(preps, res.theta, stats)[1])
+        chi_best = self._chi2_eff(preps, stats, sigma, res.theta)
+        # the runner-up with the best's final weights (one fit), so that the two costs compare directly
+        tau_best = {n: st['tau'] for n, st in stats.items()}
+        res2, _, stats2 = self._refine(preps, sigma, starts.second, counter, tau0=tau_best, reweight=0)
+        chi2_alt = self._chi2_eff(preps, stats2, sigma, res2.theta)
+        if chi2_alt < chi_best:
+            # the runner-up wins: reweight it on its own residuals
+            res, sigma, stats, res2 = (*self._refine(preps, sigma, res2.theta, counter,
+                                                     tau0={n: st['tau'] for n, st in stats2.items()}), res)
+            chi_best = self._chi2_eff(preps, stats, sigma, res.theta)
+            chi2_alt = self._chi2_eff(preps, self._stats(preps, res2.theta, res2.pieces), sigma, res2.theta)
+        delta = chi2_alt - chi_best
+        alternatives = []
+        if abs(res2.theta[0] - res.theta[0]) >= 0.5 * self.ambiguity_separation_m and delta < self.ambiguity_chi2:
+            flags.append('multimodal')
+            alternatives.append(dict(location_m=float(res2.theta[0]), relative_speed_mps=float(res2.theta[1]),
+                                     onset_shift_s=float(res2.theta[2]), delta_chi2=float(delta)))
+        return res, sigma, stats, alternatives, told
+
+    def _quality_flags(self, res: LMResult, stats, sig: np.ndarray, statistical: np.ndarray, degenerate: bool,
+                       flags: List[str]) -> bool:
+        """Append the fit's flags: parameters at their bounds, its conditioning
+        (``conditioning_flag``), not converged, and each sensor's high residual; returns
+        whether it converged."""
+        theta = res.theta
+        lo, hi = self.bounds_location_m
+        vlo, vhi = self.bounds_speed_mps
+        span_x = hi - lo
+        tolx = 1e-3 * span_x
+        at_bound = bool(theta[0] <= lo + tolx or theta[0] >= hi - tolx
+                        or theta[1] <= vlo * (1 + 1e-3) or theta[1] >= vhi * (1 - 1e-3))
+        shift_at_bound = bool(self.max_onset_shift_s > 0 and abs(theta[2]) >= self.max_onset_shift_s * (1 - 1e-3))
+        flags.extend(name for name, on in (('at_bound', at_bound), ('shift_at_bound', shift_at_bound)) if on)
+        conditioning = conditioning_flag(degenerate, sig[:2], np.sqrt(np.diag(statistical)[:2]),
+                                         float(theta[1]), span_x, pinned=at_bound or shift_at_bound)
+        if conditioning:
+            flags.append(conditioning)
+        converged = bool(res.success and res.status > 0 and np.all(np.isfinite(theta)))
+        if not converged:
+            flags.append('not_converged')
+        for name, st in stats.items():
+            if st['rel'] > self.high_residual_fraction:
+                flags += ['high_residual', f'high_residual:{name}']
+        return converged
 
 
 def rigid_part_of(forward: Any) -> Optional[Callable[[float, float, np.ndarray], Dict[str, np.ndarray]]]:
