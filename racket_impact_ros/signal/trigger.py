@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import TYPE_CHECKING, List, Optional
+from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
 from scipy import signal as sps
@@ -130,51 +130,69 @@ class BandEnergyTrigger:
             return self._run(t, a, f)
         return self._run(c.times_ns, c.accel, c.flags)
 
-    def _run(self, t: np.ndarray, a: np.ndarray, f: np.ndarray):
-        n = t.shape[0]
-        if n == 0 or not self.usable:
+    def _run(self, t: np.ndarray, a: np.ndarray, f: np.ndarray) -> List[dict]:
+        """Filter, envelope and floor over one chunk (times ns, (n, 3) m/s^2, ring-buffer
+        flags), then its new triggers."""
+        if t.shape[0] == 0 or not self.usable:
             return []
-        cfg = self.cfg
-        x = a.astype(np.float64)
+        x = self._hold_nonfinite(a.astype(np.float64), f)
+        t, x = self._bridge_gaps(t, x)
+        env = self._envelope(t, x)
+        floor = self._floor(env)
+        self.last_t = int(t[-1])
+        self.last_x = x[-1].copy()
+        return self._triggers(t, env, floor)
+
+    def _hold_nonfinite(self, x: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """x with its non-finite samples replaced by the last finite one (vectorised forward
+        fill; before the first, the previous chunk's last sample)."""
         bad = (f & FLAG_NONFINITE) != 0 if f.any() else None
-        if bad is not None and bad.any():
-            # hold the last finite sample (vectorised forward fill)
-            idx = np.where(~bad, np.arange(n), -1)
-            np.maximum.accumulate(idx, out=idx)
-            first = idx < 0
-            x = x[np.maximum(idx, 0)]
-            x[first] = self.last_x
-        # restart points: stream start, gaps longer than 4 periods
-        prev = np.empty(n, np.int64)
+        if bad is None or not bad.any():
+            return x
+        idx = np.where(~bad, np.arange(x.shape[0]), -1)
+        np.maximum.accumulate(idx, out=idx)
+        first = idx < 0
+        x = x[np.maximum(idx, 0)]
+        x[first] = self.last_x
+        return x
+
+    def _steps(self, t: np.ndarray) -> np.ndarray:
+        """Time steps (ns) before each sample, the first from the previous chunk's last."""
+        prev = np.empty(t.shape[0], np.int64)
         prev[1:] = t[:-1]
         prev[0] = self.last_t if self.last_t is not None else t[0]
-        dt = t - prev
-        big = np.flatnonzero(dt > 1.5 * self.period_ns) if dt.max() > 1.5 * self.period_ns else None
-        if big is not None:
-            # bridge gaps up to bridge_gap_s with linearly interpolated samples (fed to the
-            # filters only), so that a dropout neither restarts the filters nor hides an impact
-            bridge_max = self.cfg.bridge_gap_s * 1e9
-            ins_at, ins_t, ins_x = [], [], []
-            for j in big:
-                if dt[j] > bridge_max or (j == 0 and self.last_t is None):
-                    continue
-                k = int(round(dt[j] / self.period_ns)) - 1
-                if k <= 0:
-                    continue
-                xa = self.last_x if j == 0 else x[j - 1]
-                w = (np.arange(1, k + 1) / (k + 1))[:, None]
-                ins_at.append(np.full(k, j))
-                ins_t.append(prev[j] + np.round(w[:, 0] * dt[j]).astype(np.int64))
-                ins_x.append(xa[None, :] * (1 - w) + x[j][None, :] * w)
-            if ins_at:
-                at = np.concatenate(ins_at)
-                t = np.insert(t, at, np.concatenate(ins_t))
-                x = np.insert(x, at, np.concatenate(ins_x), axis=0)
-                n = t.shape[0]
-                prev = np.empty(n, np.int64)
-                prev[1:] = t[:-1]
-                prev[0] = self.last_t if self.last_t is not None else t[0]
-                dt = t - prev
+        return t - prev
+
+    def _bridge_gaps(self, t: np.ndarray, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Gaps up to ``bridge_gap_s`` filled with linearly interpolated samples (fed to the
+        filters only), so that a dropout neither restarts the filters nor hides an impact."""
+        dt = self._steps(t)
+        if not dt.max() > 1.5 * self.period_ns:
+            return t, x
+        bridge_max = self.cfg.bridge_gap_s * 1e9
+        ins_at, ins_t, ins_x = [], [], []
+        for j in np.flatnonzero(dt > 1.5 * self.period_ns):
+            if dt[j] > bridge_max or (j == 0 and self.last_t is None):
+                continue
+            k = int(round(dt[j] / self.period_ns)) - 1
+            if k <= 0:
+                continue
+            xa = self.last_x if j == 0 else x[j - 1]
+            w = (np.arange(1, k + 1) / (k + 1))[:, None]
+            ins_at.append(np.full(k, j))
+            ins_t.append(t[j] - dt[j] + np.round(w[:, 0] * dt[j]).astype(np.int64))
+            ins_x.append(xa[None, :] * (1 - w) + x[j][None, :] * w)
+        if not ins_at:
+            return t, x
+        at = np.concatenate(ins_at)
+        return np.insert(t, at, np.concatenate(ins_t)), np.insert(x, at, np.concatenate(ins_x), axis=0)
+
+    def _envelope(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Band-pass energy of the three axes smoothed by the one-pole envelope ((m/s^2)^2);
+        the band-pass restarts from the sample after each gap longer than 4 periods (and at
+        the stream's start), with ``settle_s`` of suppressed triggers."""
+        dt = self._steps(t)
+        n = t.shape[0]
         restarts = np.flatnonzero(dt > 4 * self.period_ns) if dt.max() > 4 * self.period_ns else np.zeros(0, np.int64)
         if self.zi is None:
             restarts = np.concatenate(([0], restarts[restarts > 0]))
@@ -186,14 +204,18 @@ class BandEnergyTrigger:
             s, e = bounds[k], bounds[k + 1]
             self.zi = self.zi_unit[:, :, None] * x[s][None, None, :]
             self.n_resets += 1
-            self.settle_until = int(t[s] + cfg.settle_s * 1e9)
+            self.settle_until = int(t[s] + self.cfg.settle_s * 1e9)
             bp[s:e], self.zi = sps.sosfilt(self.sos, x[s:e], axis=0, zi=self.zi)
         e2 = np.einsum('ij,ij->i', bp, bp)
         env, self.ezi = sps.lfilter([self.alpha], [1.0, self.alpha - 1.0], e2, zi=self.ezi)
-        floor = self._floor(env)
-        self.last_t = int(t[-1])
-        self.last_x = x[-1].copy()
-        # thresholds
+        return env
+
+    def _triggers(self, t: np.ndarray, env: np.ndarray, floor: np.ndarray) -> List[dict]:
+        """New triggers of the chunk: the envelope above max(threshold_ratio^2 floor,
+        min_trigger_mps2^2) while armed (re-armed after the refractory time once below
+        release_ratio^2 floor), outside the settle time; open candidates' scores updated."""
+        cfg = self.cfg
+        n = t.shape[0]
         ratio2 = cfg.threshold_ratio ** 2
         rel2 = cfg.release_ratio ** 2
         fl = np.where(np.isfinite(floor), floor, 0.0)
