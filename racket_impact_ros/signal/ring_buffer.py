@@ -269,9 +269,40 @@ class SensorBuffer:
         return self._stage_n
 
     def commit(self, final: bool = False) -> Committed:
-        """Commit staged samples older than ``newest - reorder_s`` (all if final)."""
-        if self._stage_n == 0:
+        """Commit staged samples older than ``newest - reorder_s`` (all if final): sorted,
+        duplicates and samples older than the committed ones dropped (counted), flagged
+        (non-finite, gap before, clock jump, saturated), written to the ring."""
+        taken = self._take_staged(final)
+        if taken is None:
             return _empty_committed(self.epoch)
+        t, a = self._drop_repeated(*taken)
+        n = t.shape[0]
+        if n == 0:
+            return _empty_committed(self.epoch)
+        f = np.zeros(n, np.uint8)
+        bad = None if np.isfinite(a).all() else ~np.isfinite(a).all(axis=1)
+        if bad is not None:
+            a = a.copy()
+            a[bad] = np.nan
+            f[bad] |= FLAG_NONFINITE
+            self.nonfinite += int(np.count_nonzero(bad))
+        if self._period_ns is None:
+            self._learn_rate(t)
+        self._flag_gaps(t, f)
+        sat = self._saturation_flags(a)
+        if sat is not None:
+            f |= sat
+            self.saturated += int(np.count_nonzero(sat))
+        self._write(t, a, f)
+        self._last_ns = int(t[-1])
+        self.samples_committed += n
+        return Committed(t, a, f, self.epoch)
+
+    def _take_staged(self, final: bool) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """The staged samples that may be committed now, in time order (times ns, (k, 3)
+        m/s^2), the rest kept staged; None when there are none."""
+        if self._stage_n == 0:
+            return None
         t = np.concatenate(self._stage_t) if len(self._stage_t) > 1 else self._stage_t[0]
         a = np.concatenate(self._stage_a) if len(self._stage_a) > 1 else self._stage_a[0]
         if t.shape[0] > 1 and (self._stage_unsorted or len(self._stage_t) > 1) and np.any(t[1:] < t[:-1]):
@@ -286,10 +317,13 @@ class SensorBuffer:
         self._stage_a = [a[k:]] if k < t.shape[0] else []
         self._stage_n = t.shape[0] - k
         self._stage_unsorted = False
-        t, a = t[:k], a[:k]
-        if k == 0:
-            return _empty_committed(self.epoch)
-        # duplicates inside the batch (first arrival kept: stable sort)
+        return (t[:k], a[:k]) if k else None
+
+    def _drop_repeated(self, t: np.ndarray, a: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """t, a without duplicate stamps inside the batch (the first arrival kept: stable sort)
+        and without samples at or before the last committed one: duplicates of committed
+        samples, or out of order (counted in ``out_of_order_dropped``, their span kept)."""
+        k = t.shape[0]
         batchdup = np.zeros(k, bool)
         if k > 1:
             d = t[1:] - t[:-1]
@@ -301,7 +335,6 @@ class SensorBuffer:
             late = np.zeros(k, bool)
         self.duplicates += int(np.count_nonzero(batchdup & ~late))
         if np.any(late):
-            # late samples: duplicates of committed ones, or out of order (dropped)
             held, _, _ = self.valid()
             lt = t[late]
             if held.shape[0]:
@@ -317,45 +350,38 @@ class SensorBuffer:
                 bad = lt[~dup]
                 self._ooo_spans.append((int(bad.min()), int(bad.max())))
         keep = ~(batchdup | late)
-        if not keep.all():
-            t, a = t[keep], a[keep]
-        n = t.shape[0]
-        if n == 0:
-            return _empty_committed(self.epoch)
-        f = np.zeros(n, np.uint8)
-        # non-finite
-        bad = None if np.isfinite(a).all() else ~np.isfinite(a).all(axis=1)
-        if bad is not None:
-            a = a.copy()
-            a[bad] = np.nan
-            f[bad] |= FLAG_NONFINITE
-            self.nonfinite += int(np.count_nonzero(bad))
-        # nominal rate (frozen once known)
-        if self._period_ns is None:
-            self._rate_probe.append(t)
-            probe = np.concatenate(self._rate_probe)
-            if probe.shape[0] > self.min_rate_samples:
-                dts = np.diff(probe[:self.min_rate_samples + 1])
-                dts = dts[dts > 0]
-                if dts.shape[0]:
-                    self._period_ns = float(np.median(dts))
-                    self.nominal_rate_hz = 1e9 / self._period_ns
-                    self._rate_probe = []
-                    need = int(np.ceil(self.capacity_s * self.nominal_rate_hz * 1.1))
-                    if need > self._cap:
-                        self._grow(need)
-        # gaps and clock jumps
-        prev = np.empty(n, np.int64)
+        return (t, a) if keep.all() else (t[keep], a[keep])
+
+    def _learn_rate(self, t: np.ndarray) -> None:
+        """The nominal rate from the median step of the first ``min_rate_samples`` stamps
+        (frozen once known; the ring grown to hold ``capacity_s`` at it)."""
+        self._rate_probe.append(t)
+        probe = np.concatenate(self._rate_probe)
+        if probe.shape[0] <= self.min_rate_samples:
+            return
+        dts = np.diff(probe[:self.min_rate_samples + 1])
+        dts = dts[dts > 0]
+        if dts.shape[0]:
+            self._period_ns = float(np.median(dts))
+            self.nominal_rate_hz = 1e9 / self._period_ns
+            self._rate_probe = []
+            need = int(np.ceil(self.capacity_s * self.nominal_rate_hz * 1.1))
+            if need > self._cap:
+                self._grow(need)
+
+    def _flag_gaps(self, t: np.ndarray, f: np.ndarray) -> None:
+        """Flag (in f) and count clock jumps (a step above ``clock_jump_s``) and gaps (above
+        1.5 nominal periods) before each sample, with the samples the gaps miss."""
+        prev = np.empty(t.shape[0], np.int64)
         prev[1:] = t[:-1]
         prev[0] = self._last_ns if self._last_ns is not None else t[0]
         dt = t - prev
         dmax = int(dt.max())
+        jump = None
         if dmax > self.clock_jump_ns:
             jump = dt > self.clock_jump_ns
             f[jump] |= FLAG_CLOCK_JUMP | FLAG_GAP_BEFORE
             self.clock_jumps += int(np.count_nonzero(jump))
-        else:
-            jump = None
         if self._period_ns is not None and dmax > 1.5 * self._period_ns:
             gap = dt > 1.5 * self._period_ns
             if jump is not None:
@@ -364,15 +390,6 @@ class SensorBuffer:
                 f[gap] |= FLAG_GAP_BEFORE
                 self.gaps += int(np.count_nonzero(gap))
                 self.missing_samples += int(np.sum(np.round(dt[gap] / self._period_ns) - 1))
-        # saturation
-        sat = self._saturation_flags(a)
-        if sat is not None:
-            f |= sat
-            self.saturated += int(np.count_nonzero(sat))
-        self._write(t, a, f)
-        self._last_ns = int(t[-1])
-        self.samples_committed += n
-        return Committed(t, a, f, self.epoch)
 
     def _contiguous_prefix(self, t: np.ndarray) -> int:
         """How many of the sorted staged stamps ``t`` (ns) continue the committed sequence
