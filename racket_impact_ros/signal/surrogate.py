@@ -80,10 +80,9 @@ class SensorTable:
     dbasis: np.ndarray      # (nv, R, nt) d basis / dt (per s)
     rank: np.ndarray        # (nv,) ranks before zero padding
     cd: np.ndarray          # (nf, nv, 2, R): coef and dcoef, location-major
-    gather: Tuple[np.ndarray, ...]  # per band (nt * nv, 4R), see WaveformSurrogate._finish_tables
     R: int
     grid_table: np.ndarray  # (nt, nv', 2R): basis on every ``grid_speed_stride``-th speed node, its step difference
-    gather_all: np.ndarray  # the bands' gather tables stacked (split sensors: both)
+    gather_all: np.ndarray  # per band (nt * nv, 4R) rows stacked (split sensors: both bands), see _finish_tables
     grid_coef: Any = None   # (key, coef^T, coef (x) coef) on a grid's locations, cached by its user
 
 
@@ -326,7 +325,7 @@ class WaveformSurrogate:
             dlow = np.gradient(low, self.dt, axis=-1)
             dhigh = dbasis - dlow
             gathers = []
-            for b, db in ((low, dlow), (high, dhigh)):
+            for b, db in ((low, dlow), (high, dhigh)) if s in self.split else ((low, dlow),):
                 # time-major rows (nt, nv, 4R): [basis_k, dbasis_k, basis_k+1 - basis_k,
                 # dbasis_k+1 - dbasis_k], one gather of 4 rows per sample time
                 g = np.zeros((nt, nv, 4 * R))
@@ -334,15 +333,14 @@ class WaveformSurrogate:
                 g[:, :, R:2 * R] = db.transpose(2, 0, 1)
                 g[:-1, :, 2 * R:] = g[1:, :, :2 * R] - g[:-1, :, :2 * R]
                 gathers.append(g.reshape(nt * nv, 4 * R))
-            gather_all = np.concatenate(gathers if s in self.split else gathers[:1], axis=0)
+            gather_all = np.concatenate(gathers, axis=0) if len(gathers) > 1 else gathers[0]
             cd = np.ascontiguousarray(np.stack([coef, dcoef], axis=2).transpose(1, 0, 2, 3))  # (nf, nv, 2, R)
             gb = basis[::self.grid_speed_stride].transpose(2, 0, 1)              # (nt, nv', R)
             grid_table = np.zeros((nt, gb.shape[1], 2 * R))                     # [basis_k, basis_k+1 - basis_k]
             grid_table[:, :, :R] = gb
             grid_table[:-1, :, R:] = gb[1:] - gb[:-1]
             self.tables[s] = SensorTable(coef=coef, dcoef=dcoef, basis=basis, dbasis=dbasis, rank=ranks.astype(int),
-                                         cd=cd, gather=tuple(gathers), R=R, grid_table=grid_table,
-                                         gather_all=gather_all)
+                                         cd=cd, R=R, grid_table=grid_table, gather_all=gather_all)
         self.inv_dt = 1.0 / self.dt
         # cubic Lagrange denominators per bracket start
         un = [float(u) for u in self.u_nodes]
