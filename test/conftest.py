@@ -45,3 +45,14 @@ def ros_domain(monkeypatch):
     domain = next(_DOMAINS)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     return domain
+
+
+@pytest.fixture(scope='module')
+def module_domain():
+    """A ROS_DOMAIN_ID of its own (int) for the nodes a module-scoped fixture keeps running
+    across the module's tests. Without it such a fixture starts before the per-test domain is
+    set, on the run's first domain, which a test on another worker may be using."""
+    domain = next(_DOMAINS)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv('ROS_DOMAIN_ID', str(domain))
+        yield domain

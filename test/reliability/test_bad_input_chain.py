@@ -52,7 +52,7 @@ class Chain:
 
 
 @pytest.fixture(scope='module')
-def chain():
+def chain(module_domain):
     c = Chain()
     yield c
     code, err = c.rig.close()
