@@ -48,64 +48,21 @@ class ImpactPredictor(Node):
                                  for kind in ('racket', 'ball', 'strings', 'arm', 'layout')})
         support = d('support', 'free', 'Reduced mass for rebound numbers: free racket or hand-held.',
                     choices=('free', 'hand'), read_only=True)
-        detector = DetectorConfig(
-            clock='watermark',
-            watermark_lag_s=d('sensor_lag_tolerance_s', 2.0, 'How far (wall time) one sensor may lag the others '
-                              'before its windows are cut without it (s).', lo=0.05, hi=30.0, read_only=True),
-            buffer_s=d('buffer_s', 4.0, 'Samples kept per sensor (s); must cover the lag tolerance.', lo=1.0,
-                       hi=60.0, read_only=True),
-            pre_trigger_s=d('pre_trigger_s', 0.010, 'Window before the onset (s).', lo=0.001, hi=0.1, read_only=True),
-            post_trigger_s=d('post_trigger_s', 0.050, 'Window after the onset (s).', lo=0.01, hi=0.5, read_only=True),
-            refractory_s=d('refractory_s', 0.3, 'Dead time after an impact (s).', lo=0.01, hi=5.0, read_only=True),
-            threshold_ratio=d('threshold_ratio', 8.0, 'Trigger level over the adaptive noise floor.', lo=2.0,
-                              hi=1000.0, read_only=True),
-            max_wait_s=d('max_wait_s', 0.25, 'Longest wait for a lagging sensor before flagging it (s).', lo=0.0,
-                         hi=10.0, read_only=True),
-        )
+        detector = self._detector_config(d)
         early = d('early_estimate', True, 'Start the inverse estimate once the data reach its input horizon '
                   '(about 22.5 ms after the onset), while the post-trigger window is still filling.', read_only=True)
         recipe = PipelineRecipe(presets, detector, support=support, early_windows=early)
         # before the child starts: it inherits the policy (so does its prediction helper)
-        self.scheduling = apply_realtime_priority(d(
-            'realtime_priority', 0, 'SCHED_FIFO priority of every thread of this node and of its child '
-            'processes (0: normal scheduling). Keeps the event latency when other programs load the cores; '
-            'needs root, CAP_SYS_NICE or an rtprio limit, else a warning and normal scheduling.',
-            lo=0, hi=MAX_PRIORITY, read_only=True))
-        if self.scheduling.requested and not self.scheduling.applied:
-            self.get_logger().warn(self.scheduling.describe())
-        elif self.scheduling.applied:
-            self.get_logger().info(self.scheduling.describe())
-        self.child = None
-        if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
-             'interpreter, another core); false: in a thread of this node.', read_only=True):
-            self.child = PipelineProcess(recipe, on_failure=self._on_child_failure)
-        self.pipeline = self.child.fallback if self.child else recipe.build()
-        if not (self.child and self.child.in_child):
-            self.pipeline.warm_up()   # the child warms its own pipeline up before it is ready
-        stages = self.child or self.pipeline
+        self._apply_scheduling(d)
+        stages = self._start_pipeline(d, recipe)
         self.detector = self.pipeline.new_detector()
-        depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
-                  lo=0, hi=100000, read_only=True)
-        reliable = d('qos_reliable', True, 'Reliable (true) or best-effort (false) sensor QoS.', read_only=True)
         self.idle_flush_s = d('idle_flush_s', 1.0, 'Resolve pending impacts after this long without input (s).',
                               lo=0.05, hi=60.0)
         self.publish_waveforms = d('publish_waveforms', True, 'Publish per-impact predicted/measured waveforms.')
         use_truth = d('use_truth', True, 'Attach simulator ground truth and predict at it when present.',
                       read_only=True)
         period = d('diagnostics_period_s', 1.0, 'Period of /diagnostics (s).', lo=0.1, hi=60.0, read_only=True)
-        self.decoders = {}
-        self.imu_sensors = set()
-        self.subs = []
-        for sensor in SENSORS:
-            topic = d(f'{sensor}_topic', SENSOR_TOPICS[sensor], f'{sensor} accelerometer topic.', read_only=True)
-            encoding = d(f'{sensor}_encoding', 'block', f'{sensor} stream encoding.', choices=ENCODINGS,
-                         read_only=True)
-            self.decoders[sensor] = DECODERS[encoding]
-            if encoding == 'imu':
-                self.imu_sensors.add(sensor)
-            qos = qos_from(reliable, sensor_depth(depth, encoding))
-            self.subs.append(self.create_subscription(MSG_CLASSES[encoding], topic,
-                                                      lambda raw, s=sensor: self._on_sensor(s, raw), qos, raw=True))
+        self._subscribe_sensors(d)
         self.truth_topic = d('truth_topic', TRUTH_TOPIC, 'Ground truth topic.', read_only=True)
         truth_wait_s = d('truth_wait_s', 2.0, 'Longest hold of an impact for its ground truth when a truth '
                          'publisher exists, or in the first truth_wait_s of input (s).', lo=0.0, hi=10.0, read_only=True)
@@ -132,6 +89,67 @@ class ImpactPredictor(Node):
         self.create_timer(0.02, self._on_timer)
         self.create_timer(period, self._publish_diagnostics)
         self.get_logger().info(f'impact pipeline ready: racket {presets.racket}, support {support}')
+
+    @staticmethod
+    def _detector_config(d) -> DetectorConfig:
+        """The live detector's settings from the node's parameters (``d`` declares one)."""
+        return DetectorConfig(
+            clock='watermark',
+            watermark_lag_s=d('sensor_lag_tolerance_s', 2.0, 'How far (wall time) one sensor may lag the others '
+                              'before its windows are cut without it (s).', lo=0.05, hi=30.0, read_only=True),
+            buffer_s=d('buffer_s', 4.0, 'Samples kept per sensor (s); must cover the lag tolerance.', lo=1.0,
+                       hi=60.0, read_only=True),
+            pre_trigger_s=d('pre_trigger_s', 0.010, 'Window before the onset (s).', lo=0.001, hi=0.1, read_only=True),
+            post_trigger_s=d('post_trigger_s', 0.050, 'Window after the onset (s).', lo=0.01, hi=0.5, read_only=True),
+            refractory_s=d('refractory_s', 0.3, 'Dead time after an impact (s).', lo=0.01, hi=5.0, read_only=True),
+            threshold_ratio=d('threshold_ratio', 8.0, 'Trigger level over the adaptive noise floor.', lo=2.0,
+                              hi=1000.0, read_only=True),
+            max_wait_s=d('max_wait_s', 0.25, 'Longest wait for a lagging sensor before flagging it (s).', lo=0.0,
+                         hi=10.0, read_only=True),
+        )
+
+    def _apply_scheduling(self, d) -> None:
+        """SCHED_FIFO for this process's threads when ``realtime_priority`` > 0 and allowed."""
+        self.scheduling = apply_realtime_priority(d(
+            'realtime_priority', 0, 'SCHED_FIFO priority of every thread of this node and of its child '
+            'processes (0: normal scheduling). Keeps the event latency when other programs load the cores; '
+            'needs root, CAP_SYS_NICE or an rtprio limit, else a warning and normal scheduling.',
+            lo=0, hi=MAX_PRIORITY, read_only=True))
+        if self.scheduling.requested and not self.scheduling.applied:
+            self.get_logger().warn(self.scheduling.describe())
+        elif self.scheduling.applied:
+            self.get_logger().info(self.scheduling.describe())
+
+    def _start_pipeline(self, d, recipe: PipelineRecipe):
+        """The pipeline child process (or, with ``child_process`` false, the pipeline in this
+        process) warmed up; returns what runs the stages (the child or the pipeline)."""
+        self.child = None
+        if d('child_process', True, 'Run the inverse estimate and the record in a child process (its own '
+             'interpreter, another core); false: in a thread of this node.', read_only=True):
+            self.child = PipelineProcess(recipe, on_failure=self._on_child_failure)
+        self.pipeline = self.child.fallback if self.child else recipe.build()
+        if not (self.child and self.child.in_child):
+            self.pipeline.warm_up()   # the child warms its own pipeline up before it is ready
+        return self.child or self.pipeline
+
+    def _subscribe_sensors(self, d) -> None:
+        """One raw subscription per sensor, with its topic, encoding and QoS parameters."""
+        depth = d('qos_depth', 0, 'History depth of sensor subscriptions (0: 1000 for block, 20000 for imu).',
+                  lo=0, hi=100000, read_only=True)
+        reliable = d('qos_reliable', True, 'Reliable (true) or best-effort (false) sensor QoS.', read_only=True)
+        self.decoders = {}
+        self.imu_sensors = set()
+        self.subs = []
+        for sensor in SENSORS:
+            topic = d(f'{sensor}_topic', SENSOR_TOPICS[sensor], f'{sensor} accelerometer topic.', read_only=True)
+            encoding = d(f'{sensor}_encoding', 'block', f'{sensor} stream encoding.', choices=ENCODINGS,
+                         read_only=True)
+            self.decoders[sensor] = DECODERS[encoding]
+            if encoding == 'imu':
+                self.imu_sensors.add(sensor)
+            qos = qos_from(reliable, sensor_depth(depth, encoding))
+            self.subs.append(self.create_subscription(MSG_CLASSES[encoding], topic,
+                                                      lambda raw, s=sensor: self._on_sensor(s, raw), qos, raw=True))
 
     def _on_sensor(self, sensor: str, raw: bytes) -> None:
         """Decode one message, push it and emit any impact whose window closed."""
