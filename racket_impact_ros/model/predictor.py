@@ -325,6 +325,28 @@ class Predictor:
         m_r = float(system.reduced_mass(location_m))
         return self._numerical(round(m_r, 12), round(float(ball_speed_in_mps), 9), round(float(racket_speed_mps), 9))
 
+    def _rebound_contact(self, support: str, shock, location_m: float, v_rel: float, phi_j: np.ndarray):
+        """The contact the rebound numbers use and its energy balance: the racket-arm
+        system's (the shock state's) for support 'hand', the free racket's otherwise.
+        Returns (contact, vibration energy E_1 J, ball/string loss E_2 J, e_r, e_r clipped)."""
+        if support == 'hand':
+            contact = shock.contact
+            e2 = ball_string_loss_j(self.ball.mass_kg, contact.reduced_mass_kg, v_rel, self.strings.cor_ball_strings)
+            return contact, shock.vibration_energy_j, e2, shock.cor_e_r, shock.e_r_clipped
+        contact = self._contact(float(self.free.reduced_mass(location_m)), v_rel)
+        e1, e2, e_r, clipped = self._energy(contact, phi_j)
+        return contact, e1, e2, e_r, clipped
+
+    def _joint_shock_forces(self, peak_force_n: float, location_m: float) -> Tuple[float, float, float]:
+        """Hand, elbow and shoulder shock forces (N) at the contact force's peak (paper Eq 22,
+        16, 15; the paper's signs), for an impact location_m (m) from the grip end."""
+        r = self.racket
+        p1_to_com = r.com_from_grip_end_m - self.hand_grip_m
+        s1 = float(hand_shock_force_eq22(peak_force_n, r.mass_kg, r.inertia_com_kgm2 + r.mass_kg * p1_to_com ** 2,
+                                         location_m - self.hand_grip_m, p1_to_com, self.hand_mass_kg))
+        s2 = float(self.chain.elbow_force_eq16(s1))
+        return s1, s2, float(self.chain.shoulder_force_eq15(s2))
+
     def predict(self, ball_speed_in_mps: float, racket_speed_mps: float, location_m: float,
                 support: str = 'free', sample_rate_hz: float = 20000.0, duration_s: float = DEFAULT_DURATION_S,
                 waveforms: bool = True, numerical: bool = False, onset: str = 'duhamel') -> Prediction:
@@ -351,13 +373,7 @@ class Predictor:
         flags = list(self._base_flags) + self.location_flags(location_m)
         phi_j = self.modes.shape_at(location_m)
         shock = self.shock_state(location_m, v_rel, phi_j)
-        if support == 'hand':
-            contact, e_r, clipped = shock.contact, shock.cor_e_r, shock.e_r_clipped
-            e1 = shock.vibration_energy_j
-            e2 = ball_string_loss_j(self.ball.mass_kg, contact.reduced_mass_kg, v_rel, self.strings.cor_ball_strings)
-        else:
-            contact = self._contact(float(self.free.reduced_mass(location_m)), v_rel)
-            e1, e2, e_r, clipped = self._energy(contact, phi_j)
+        contact, e1, e2, e_r, clipped = self._rebound_contact(support, shock, location_m, v_rel, phi_j)
         if clipped or shock.e_r_clipped:
             flags.append('e_r_clipped')
         if not (contact.within_table and shock.contact.within_table):
@@ -371,13 +387,7 @@ class Predictor:
         waves = self._waveforms_from_state(shock, location_m, t, onset)
         peaks = {k: float(np.max(np.abs(v))) for k, v in waves.items()}
 
-        # joint shock forces at their peak (paper Eq 22, 16, 15; paper signs)
-        r = self.racket
-        p1_to_com = r.com_from_grip_end_m - self.hand_grip_m
-        s1 = float(hand_shock_force_eq22(shock.peak_force_n, r.mass_kg, r.inertia_com_kgm2 + r.mass_kg * p1_to_com ** 2,
-                                         location_m - self.hand_grip_m, p1_to_com, self.hand_mass_kg))
-        s2 = float(self.chain.elbow_force_eq16(s1))
-        s3 = float(self.chain.shoulder_force_eq15(s2))
+        s1, s2, s3 = self._joint_shock_forces(shock.peak_force_n, location_m)
 
         num_t = num_j = num_f = None
         if numerical:
