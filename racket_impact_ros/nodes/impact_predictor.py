@@ -218,35 +218,47 @@ class ImpactPredictor(Node):
         self.get_logger().debug(f'impact {event["impact_id"]} published')
 
     def _publish_diagnostics(self) -> None:
+        """One DiagnosticArray: a status per sensor input and one for the processing."""
         stats = self.detector.stats()
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
-        for sensor, st in stats['sensors'].items():
-            status = DiagnosticStatus(name=f'impact_predictor: {sensor} input', hardware_id=self.frames[sensor])
-            problems = []
-            if st['samples_received'] == 0:
-                problems.append('no data yet')
-            elif st['stale']:
-                problems.append('stale')
-            if self.decode_errors[sensor]:
-                problems.append(f'{self.decode_errors[sensor]} undecodable: {self.last_error[sensor]}')
-            for key in ('gaps', 'nonfinite', 'saturated', 'duplicates', 'out_of_order_blocks', 'clock_jumps'):
-                if st[key]:
-                    problems.append(f'{key} {st[key]}')
-            rate = st['nominal_rate_hz']
-            if rate is not None and rate < MIN_FIDELITY_RATE_HZ:
-                problems.append(f'rate {rate:.0f} Hz below {MIN_FIDELITY_RATE_HZ:.0f} Hz (events flagged '
-                                'low_sample_rate)')
-            if self.imu_unmarked[sensor]:
-                problems.append(f'{self.imu_unmarked[sensor]} Imu messages without the REP-145 absent markers '
-                                '(orientation/gyro covariance[0] != -1): only linear_acceleration used')
-            status.level = DiagnosticStatus.STALE if st['stale'] or not st['samples_received'] else (
-                DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
-            status.message = '; '.join(problems) or 'ok'
-            status.values = [KeyValue(key=k, value=str(v)) for k, v in st.items()]
-            status.values.append(KeyValue(key='decode_errors', value=str(self.decode_errors[sensor])))
-            status.values.append(KeyValue(key='imu_without_rep145_markers', value=str(self.imu_unmarked[sensor])))
-            array.status.append(status)
+        array.status = [self._sensor_status(sensor, st) for sensor, st in stats['sensors'].items()]
+        array.status.append(self._processing_status(stats))
+        self.diag_pub.publish(array)
+
+    def _sensor_status(self, sensor: str, st: dict) -> DiagnosticStatus:
+        """A sensor input's health: STALE without data or when stale, WARN with problems
+        (gaps, NaN, saturation, duplicates, out-of-order blocks, clock jumps, undecodable
+        messages, a rate too low for the contact, Imu messages without REP-145 markers)."""
+        status = DiagnosticStatus(name=f'impact_predictor: {sensor} input', hardware_id=self.frames[sensor])
+        problems = []
+        if st['samples_received'] == 0:
+            problems.append('no data yet')
+        elif st['stale']:
+            problems.append('stale')
+        if self.decode_errors[sensor]:
+            problems.append(f'{self.decode_errors[sensor]} undecodable: {self.last_error[sensor]}')
+        for key in ('gaps', 'nonfinite', 'saturated', 'duplicates', 'out_of_order_blocks', 'clock_jumps'):
+            if st[key]:
+                problems.append(f'{key} {st[key]}')
+        rate = st['nominal_rate_hz']
+        if rate is not None and rate < MIN_FIDELITY_RATE_HZ:
+            problems.append(f'rate {rate:.0f} Hz below {MIN_FIDELITY_RATE_HZ:.0f} Hz (events flagged '
+                            'low_sample_rate)')
+        if self.imu_unmarked[sensor]:
+            problems.append(f'{self.imu_unmarked[sensor]} Imu messages without the REP-145 absent markers '
+                            '(orientation/gyro covariance[0] != -1): only linear_acceleration used')
+        status.level = DiagnosticStatus.STALE if st['stale'] or not st['samples_received'] else (
+            DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
+        status.message = '; '.join(problems) or 'ok'
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in st.items()]
+        status.values.append(KeyValue(key='decode_errors', value=str(self.decode_errors[sensor])))
+        status.values.append(KeyValue(key='imu_without_rep145_markers', value=str(self.imu_unmarked[sensor])))
+        return status
+
+    def _processing_status(self, stats: dict) -> DiagnosticStatus:
+        """The processing's health: events, pending impacts, errors, the pipeline child and its
+        helper, scheduling, and the per-impact timing (s)."""
         timing = self.worker.timing_stats()
         errors = self.worker.errors
         status = DiagnosticStatus(name='impact_predictor: processing', hardware_id='impact_predictor',
@@ -276,8 +288,7 @@ class ImpactPredictor(Node):
         status.values += [KeyValue(key='invalid_blocks', value=str(stats['invalid_blocks'])),
                           KeyValue(key='truth_records_rejected', value=str(self.worker.truth_rejected)),
                           KeyValue(key='too_slow_to_detect', value=','.join(stats['too_slow_to_detect']))]
-        array.status.append(status)
-        self.diag_pub.publish(array)
+        return status
 
     def close(self) -> None:
         """End of life: resolve whatever is still pending so nothing is lost."""
