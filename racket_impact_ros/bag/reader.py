@@ -497,6 +497,41 @@ def open_bag(path, *, strict: bool = False, recover: bool = False, allow_empty: 
     return src
 
 
+def _open_unclosed_segment(seg: Path, tmpdirs: list, warnings: List[str]):
+    """The segment the recorder had open when it stopped (no metadata.yaml): its mcap files
+    scanned up to the broken tail, its sqlite3 files recovered to the last commit. Returns
+    (storage id, topics found in the files, storage files), or None without a storage file."""
+    files = sorted(seg.glob('*.mcap')) + sorted(seg.glob('*.db3'))
+    if not files:
+        warnings.append(f'{seg.name}: open segment without a storage file')
+        return None
+    storages = []
+    for f in files:
+        try:
+            storages.append(open_mcap(f, True, warnings) if f.suffix == '.mcap' else open_sqlite(f, tmpdirs, warnings))
+        except BagError as exc:
+            warnings.append(f'{seg.name}: open segment unreadable ({exc})')
+    topics: Dict[str, TopicInfo] = {}
+    for storage in storages:
+        for c in storage.conns:
+            topics.setdefault(c.topic, TopicInfo(c.topic, c.msgtype, None, encoding_of_type(c.msgtype)))
+    _check_stored(topics, storages, [], seg)
+    warnings.append(f'{seg.name}: no metadata.yaml (open when the recorder stopped); '
+                    f'read {sum((t.stored or 0) for t in topics.values())} messages from what was on disk')
+    return ('mcap' if files[0].suffix == '.mcap' else 'sqlite3'), topics, storages
+
+
+def _merge_topics(topics: Dict[str, TopicInfo], more: Mapping[str, TopicInfo]) -> None:
+    """Add one segment's topics to ``topics``: counts add up (unknown if either is), stored too."""
+    for name, t in more.items():
+        if name not in topics:
+            topics[name] = TopicInfo(name, t.type, t.count, t.encoding, t.serialization_format, t.stored, None)
+        else:
+            cur = topics[name]
+            cur.count = None if cur.count is None or t.count is None else cur.count + t.count
+            cur.stored = (cur.stored or 0) + (t.stored or 0)
+
+
 def read_segments(directory, *, strict: bool = False, allow_empty: bool = True) -> BagSource:
     """Merge the segments ``segment_NNNN`` of a SegmentedRecorder directory.
 
@@ -535,37 +570,13 @@ def read_segments(directory, *, strict: bool = False, allow_empty: bool = True) 
                 except (KeyError, TypeError, ValueError):
                     pass
             else:
-                files = sorted(seg.glob('*.mcap')) + sorted(seg.glob('*.db3'))
-                if not files:
-                    warnings.append(f'{seg.name}: open segment without a storage file')
+                opened = _open_unclosed_segment(seg, tmpdirs, warnings)
+                if opened is None:
                     continue
-                st = []
-                for f in files:
-                    try:
-                        if f.suffix == '.mcap':
-                            st.append(open_mcap(f, True, warnings))
-                        else:
-                            st.append(open_sqlite(f, tmpdirs, warnings))
-                    except BagError as exc:
-                        warnings.append(f'{seg.name}: open segment unreadable ({exc})')
-                sid = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
-                ts = {}
-                for s in st:
-                    for c in s.conns:
-                        ts.setdefault(c.topic, TopicInfo(c.topic, c.msgtype, None, encoding_of_type(c.msgtype)))
-                _check_stored(ts, st, [], seg)
-                warnings.append(f'{seg.name}: no metadata.yaml (open when the recorder stopped); '
-                                f'read {sum((t.stored or 0) for t in ts.values())} messages from what was on disk')
+                sid, ts, st = opened
             storage_id = storage_id or sid
             storages += st
-            for name, t in ts.items():
-                if name not in topics:
-                    topics[name] = TopicInfo(name, t.type, t.count, t.encoding, t.serialization_format,
-                                             t.stored, None)
-                else:
-                    cur = topics[name]
-                    cur.count = None if cur.count is None or t.count is None else cur.count + t.count
-                    cur.stored = (cur.stored or 0) + (t.stored or 0)
+            _merge_topics(topics, ts)
     except BaseException:
         for s in storages:
             s.close()
