@@ -852,7 +852,8 @@ class ImpactEstimator:
         projection in one compiled call)."""
         tab = self.surrogate.tables[p.name]
         return sensor_model(tab.gather_all, tab.cd, p.name in self._split, *self.surrogate.axes,
-                            np.ascontiguousarray(p.t), np.ascontiguousarray(p.q), np.asarray(theta, dtype=float), i, bool(self.fit_modal_shift))
+                            np.ascontiguousarray(p.t), np.ascontiguousarray(p.q), np.asarray(theta, dtype=float), i,
+                            bool(self.fit_modal_shift))
 
     def _prior_rows(self, theta, prior):
         idx = sorted(prior)

@@ -224,7 +224,8 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
                band_low_hz: float = 60.0, fit_fraction: float = 0.3, search_s: float = 0.006,
                lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 5000.0,
                contact_time_s: float = 0.0045, depart_false_rate: float = 1e-4, depart_fraction: float = 0.001,
-               baseline_s: float = 0.004, precursor_s: float = 0.0025, powers: Sequence[float] = (1.0, 2.0, 3.0)) -> Optional[OnsetEstimate]:
+               baseline_s: float = 0.004, precursor_s: float = 0.0025,
+               powers: Sequence[float] = (1.0, 2.0, 3.0)) -> Optional[OnsetEstimate]:
     """Estimate the contact start from raw shock-axis samples around a trigger.
 
     ``times_ns``/``z`` should start >= 30 ms before the trigger (high-pass settling)
