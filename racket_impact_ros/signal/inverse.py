@@ -297,6 +297,32 @@ def conditioning_flag(degenerate: bool, sigma: np.ndarray, statistical_sigma: np
     return 'wide_uncertainty' if wide(sigma) else None
 
 
+def _per_sensor(name: str, defaults: Mapping[str, float], given: Optional[Mapping[str, float]],
+                sensors: Sequence[str]) -> Dict[str, float]:
+    """Per-sensor prior sigmas: ``defaults`` updated by ``given`` ('*': any other sensor),
+    each finite and >= 0 (else ValueError naming ``name`` and the key)."""
+    merged = dict(defaults)
+    if given is not None:
+        merged.update({str(k): float(v) for k, v in dict(given).items()})
+    for k, v in merged.items():
+        if not (math.isfinite(v) and v >= 0.0):
+            raise ValueError(f'ImpactEstimator: invalid {name}[{k!r}] = {v!r}')
+    return {s: merged.get(s, merged['*']) for s in sensors}
+
+
+def _rigid_forward_of(rigid_forward: Any, forward: ForwardModel) -> Optional[ForwardModel]:
+    """The rigid-body part to split sensors with: ``rigid_part_of(forward)`` for 'auto', None
+    or a callable as given (else ValueError)."""
+    if isinstance(rigid_forward, str):
+        if rigid_forward != 'auto':
+            raise ValueError(f"ImpactEstimator: rigid_forward must be 'auto', None or a callable, "
+                             f"got {rigid_forward!r}")
+        return rigid_part_of(forward)
+    if rigid_forward is not None and not callable(rigid_forward):
+        raise ValueError('ImpactEstimator: rigid_forward must be callable')
+    return rigid_forward
+
+
 class ImpactEstimator:
     """Fit location, relative speed and onset shift to measured shock-axis
     windows, by least squares against a tabulated forward model (see the
@@ -406,13 +432,8 @@ class ImpactEstimator:
         self.grid_time_scales = tuple(sorted({float(a) for a in grid_time_scales
                                               if -dev <= a - 1.0 <= self.max_time_scale_above} | {1.0})) \
             if self.fit_time_scale else (1.0,)
-        gains = dict(DEFAULT_GAIN_PRIOR_SIGMA)
-        if gain_prior_sigma is not None:
-            gains.update({str(k): float(v) for k, v in dict(gain_prior_sigma).items()})
-        for k, v in gains.items():
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f'ImpactEstimator: invalid gain_prior_sigma[{k!r}] = {v!r}')
-        self.gain_prior_sigma = {s: gains.get(s, gains['*']) for s in self.sensors}
+        self.gain_prior_sigma = _per_sensor('gain_prior_sigma', DEFAULT_GAIN_PRIOR_SIGMA, gain_prior_sigma,
+                                            self.sensors)
         self.saturation_run = int(saturation_run)
         self.xtol, self.ftol = float(xtol), float(ftol)
         self.contact_time_prior_sigma = float(contact_time_prior_sigma)
@@ -424,23 +445,12 @@ class ImpactEstimator:
             raise ValueError(f'ImpactEstimator: invalid chi2_tol = {chi2_tol!r}')
         if not (math.isfinite(self.contact_time_prior_sigma) and self.contact_time_prior_sigma >= 0):
             raise ValueError(f'ImpactEstimator: invalid contact_time_prior_sigma = {contact_time_prior_sigma!r}')
-        mods = dict(DEFAULT_MODAL_SCALE_PRIOR_SIGMA)
-        if modal_scale_prior_sigma is not None:
-            mods.update({str(k): float(v) for k, v in dict(modal_scale_prior_sigma).items()})
-        for k, v in mods.items():
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f'ImpactEstimator: invalid modal_scale_prior_sigma[{k!r}] = {v!r}')
-        if isinstance(rigid_forward, str):
-            if rigid_forward != 'auto':
-                raise ValueError(f"ImpactEstimator: rigid_forward must be 'auto', None or a callable, "
-                                 f"got {rigid_forward!r}")
-            rigid_forward = rigid_part_of(forward)
-        if rigid_forward is not None and not callable(rigid_forward):
-            raise ValueError('ImpactEstimator: rigid_forward must be callable')
-        self.rigid_forward = rigid_forward
-        if rigid_forward is None:
-            mods = {k: 0.0 for k in mods}
-        self.modal_scale_prior_sigma = {s: mods.get(s, mods['*']) for s in self.sensors}
+        modal_scales = _per_sensor('modal_scale_prior_sigma', DEFAULT_MODAL_SCALE_PRIOR_SIGMA,
+                                   modal_scale_prior_sigma, self.sensors)
+        self.rigid_forward = _rigid_forward_of(rigid_forward, forward)
+        # without a rigid-body part no sensor is split into rigid and modal bands
+        self.modal_scale_prior_sigma = modal_scales if self.rigid_forward is not None else \
+            {s: 0.0 for s in modal_scales}
         self._split = tuple(s for s in self.sensors if self.modal_scale_prior_sigma[s] > 0)
         self.fit_modal_scale = bool(self._split)
         self.modal_location_shift_prior_sigma_m = float(modal_location_shift_prior_sigma_m)
@@ -463,7 +473,7 @@ class ImpactEstimator:
         span = (-(stretch * (self.window_pre_s + self.max_onset_shift_s) + margin),
                 stretch * (self.window_post_s + self.max_onset_shift_s) + margin)
         self.surrogate = WaveformSurrogate(
-            forward, self.sensors, (lo, hi), (vlo, vhi), span, split=self._split, rigid_forward=rigid_forward,
+            forward, self.sensors, (lo, hi), (vlo, vhi), span, split=self._split, rigid_forward=self.rigid_forward,
             domain=self.domain, lowpass_hz=self.lowpass_hz, filter_order=self.filter_order,
             location_node_step_m=float(location_node_step_m), n_speed_nodes=int(n_speed_nodes),
             master_rate_hz=float(master_rate_hz), max_rank=int(max_rank), rank_tolerance=float(rank_tolerance),

@@ -234,6 +234,25 @@ def test_bad_forward_model_rejected_at_construction():
         ImpactEstimator(S.waveforms, (0.6, 0.4))
 
 
+@pytest.mark.parametrize('kw, words', [
+    (dict(gain_prior_sigma={'grip': -1.0}), "gain_prior_sigma['grip']"),
+    (dict(modal_scale_prior_sigma={'*': math.nan}), "modal_scale_prior_sigma['*']"),
+    (dict(rigid_forward='rigid'), "rigid_forward must be 'auto', None or a callable"),
+    (dict(rigid_forward=3), 'rigid_forward must be callable'),
+])
+def test_bad_priors_and_rigid_part_rejected_by_name(kw, words):
+    with pytest.raises(ValueError) as err:
+        ImpactEstimator(S.waveforms, S.FACE, validate_surrogate=False, **kw)
+    assert words in str(err.value)
+
+
+def test_without_a_rigid_part_no_sensor_is_split():
+    e = ImpactEstimator(S.waveforms, S.FACE, validate_surrogate=False, rigid_forward=None,
+                        gain_prior_sigma={'wrist': 0.3})
+    assert e.modal_scale_prior_sigma == {'grip': 0.0, 'wrist': 0.0} and e.surrogate.split == ()
+    assert e.gain_prior_sigma == {'grip': 0.05, 'wrist': 0.3}
+
+
 def test_estimate_is_json_friendly(est):
     rng = np.random.default_rng(13)
     e = est.estimate(*S.measure(0.5, 30.0, rng)[:3])
