@@ -354,52 +354,8 @@ def decode_blocks_arrays(raws: Sequence[bytes]) -> Tuple[np.ndarray, np.ndarray,
 
     for length in np.unique(lengths):
         idx = np.flatnonzero(lengths == length)
-        first = bytes(raws[idx[0]])
-        try:
-            layout = _parse_pointcloud(first)
-            blk0 = decode_block(first)
-        except EncodingError:
-            for i in idx:
-                single(int(i))
-            continue
-        data_start, data_len = layout[8], layout[9]
-        canonical = (layout[6] == 16 and layout[2] == 1 and
-                     [(f[0], f[1]) for f in layout[4]] == [(k, 4 * j) for j, k in enumerate(BLOCK_FIELDS)])
-        if not canonical or len(idx) == 1:
-            for i in idx:
-                single(int(i))
-            continue
-        joined = b''.join(raws[i] for i in idx) if len(idx) < n else b''.join(raws)
-        mat = np.frombuffer(joined, dtype=np.uint8).reshape(len(idx), int(length))
-        tail = data_start + data_len
-        same = ((mat[:, 12:data_start] == mat[0, 12:data_start]).all(axis=1)
-                & (mat[:, :4] == mat[0, :4]).all(axis=1) & (mat[:, tail:] == mat[0, tail:]).all(axis=1))
-        if blk0.frame_id not in frames:
-            frames.append(blk0.frame_id)
-        all_same = bool(same.all())
-        good = np.arange(len(idx)) if all_same else np.flatnonzero(same)
-        if not all_same:
-            for i in idx[~same]:
-                single(int(i))
-        if not len(good):
-            continue
-        m = len(idx)
-        npts = data_len // 16
-        # strided (possibly unaligned) views straight into the joined bytes: no copies
-        sec = np.ndarray((m,), '<i4', joined, 4, (int(length),))
-        nsec = np.ndarray((m,), '<u4', joined, 8, (int(length),))
-        pts = np.ndarray((m, npts, 4), '<f4', joined, data_start, (int(length), 16, 4))
-        stamps = sec.astype(np.int64) * 1_000_000_000 + nsec
-        times = np.rint(pts[:, :, 0] * np.float64(1e9)).astype(np.int64)
-        times += stamps[:, None]
-        accel = pts[:, :, 1:4].astype(np.float64)
-        if not all_same:
-            times, accel = times[good], accel[good]
-        # keep message order: split into runs of consecutive message indices
-        gidx = idx[good]
-        breaks = np.flatnonzero(np.diff(gidx) != 1) + 1
-        for run in np.split(np.arange(len(gidx)), breaks):
-            pieces.append((int(gidx[run[0]]), times[run], accel[run]))
+        for i in _decode_same_length(raws, idx, int(length), pieces, frames):
+            single(int(i))
     pieces.sort(key=lambda p: p[0])
     if not pieces:
         return np.zeros(0, np.int64), np.zeros((0, 3)), frames, bad
@@ -407,6 +363,53 @@ def decode_blocks_arrays(raws: Sequence[bytes]) -> Tuple[np.ndarray, np.ndarray,
     accel = np.concatenate([p[2].reshape(-1, 3) for p in pieces])
     bad.sort()
     return times, accel, frames, bad
+
+
+def _decode_same_length(raws: Sequence[bytes], idx: np.ndarray, length: int,
+                        pieces: List[Tuple[int, np.ndarray, np.ndarray]], frames: List[str]) -> np.ndarray:
+    """Decode the messages ``idx`` (all ``length`` bytes) that share the first one's
+    canonical layout with one strided view of their joined bytes, appending (first message
+    index, times ns, accel m/s^2) runs of consecutive messages to ``pieces`` and the frame id
+    to ``frames``; returns the indices left for one-by-one decoding."""
+    first = bytes(raws[idx[0]])
+    try:
+        layout = _parse_pointcloud(first)
+        blk0 = decode_block(first)
+    except EncodingError:
+        return idx
+    data_start, data_len = layout[8], layout[9]
+    canonical = (layout[6] == 16 and layout[2] == 1 and
+                 [(f[0], f[1]) for f in layout[4]] == [(k, 4 * j) for j, k in enumerate(BLOCK_FIELDS)])
+    if not canonical or len(idx) == 1:
+        return idx
+    joined = b''.join(raws[i] for i in idx) if len(idx) < len(raws) else b''.join(raws)
+    mat = np.frombuffer(joined, dtype=np.uint8).reshape(len(idx), length)
+    tail = data_start + data_len
+    same = ((mat[:, 12:data_start] == mat[0, 12:data_start]).all(axis=1)
+            & (mat[:, :4] == mat[0, :4]).all(axis=1) & (mat[:, tail:] == mat[0, tail:]).all(axis=1))
+    if blk0.frame_id not in frames:
+        frames.append(blk0.frame_id)
+    good = np.flatnonzero(same)
+    if not len(good):
+        return idx[~same]
+    m = len(idx)
+    npts = data_len // 16
+    # strided (possibly unaligned) views straight into the joined bytes: no copies
+    sec = np.ndarray((m,), '<i4', joined, 4, (length,))
+    nsec = np.ndarray((m,), '<u4', joined, 8, (length,))
+    pts = np.ndarray((m, npts, 4), '<f4', joined, data_start, (length, 16, 4))
+    stamps = sec.astype(np.int64) * 1_000_000_000 + nsec
+    times = np.rint(pts[:, :, 0] * np.float64(1e9)).astype(np.int64)
+    times += stamps[:, None]
+    accel = pts[:, :, 1:4].astype(np.float64)
+    if len(good) < m:
+        times, accel = times[good], accel[good]
+    # keep message order: split into runs of consecutive message indices
+    gidx = idx[good]
+    breaks = np.flatnonzero(np.diff(gidx) != 1) + 1
+    for run in np.split(np.arange(len(gidx)), breaks):
+        pieces.append((int(gidx[run[0]]), times[run], accel[run]))
+    return idx[~same]
 
 
 # --------------------------------------------------------------------------- imu
