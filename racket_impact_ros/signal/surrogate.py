@@ -75,12 +75,9 @@ class SensorTable:
     """Surrogate of one sensor: per speed node, location coefficients x time basis."""
 
     coef: np.ndarray        # (nv, nf, R) on the fine location table
-    dcoef: np.ndarray       # (nv, nf, R) d coef / d location (per m)
     basis: np.ndarray       # (nv, R, nt) low-passed time basis (per unit speed)
-    dbasis: np.ndarray      # (nv, R, nt) d basis / dt (per s)
     rank: np.ndarray        # (nv,) ranks before zero padding
-    cd: np.ndarray          # (nf, nv, 2, R): coef and dcoef, location-major
-    R: int
+    cd: np.ndarray          # (nf, nv, 2, R): coef and its location derivative (per m), location-major
     grid_table: np.ndarray  # (nt, nv', 2R): basis on every ``grid_speed_stride``-th speed node, its step difference
     gather_all: np.ndarray  # per band (nt * nv, 4R) rows stacked (split sensors: both bands), see _finish_tables
     grid_coef: Any = None   # (key, coef^T, coef (x) coef) on a grid's locations, cached by its user
@@ -178,11 +175,6 @@ class WaveformSurrogate:
         self.build_time_s = time.perf_counter() - t_build
 
     # ------------------------------------------------------------------ evaluation
-    @property
-    def axes(self) -> SurrogateAxes:
-        """The axes the compiled kernels take after the tables."""
-        return SurrogateAxes(self.u_nodes, self.lag_den, self.xf0, self.dxf, self.nf, self.t0, self.inv_dt, self.nt)
-
     def bands(self, s: str, t: np.ndarray, x: float, v: float, shift: float, alpha: float = 1.0,
               beta: float = 1.0, modal_shift: float = 0.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Surrogate of sensor ``s`` at times t (s, relative to the detected onset) for a hit
@@ -339,13 +331,16 @@ class WaveformSurrogate:
             grid_table = np.zeros((nt, gb.shape[1], 2 * R))                     # [basis_k, basis_k+1 - basis_k]
             grid_table[:, :, :R] = gb
             grid_table[:-1, :, R:] = gb[1:] - gb[:-1]
-            self.tables[s] = SensorTable(coef=coef, dcoef=dcoef, basis=basis, dbasis=dbasis, rank=ranks.astype(int),
-                                         cd=cd, R=R, grid_table=grid_table, gather_all=gather_all)
+            self.tables[s] = SensorTable(coef=coef, basis=basis, rank=ranks.astype(int), cd=cd,
+                                         grid_table=grid_table, gather_all=gather_all)
         self.inv_dt = 1.0 / self.dt
         # cubic Lagrange denominators per bracket start
         un = [float(u) for u in self.u_nodes]
         self.lag_den = np.array([[1.0 / math.prod(un[i0 + a] - un[i0 + b] for b in range(4) if b != a)
                                   for a in range(4)] for i0 in range(len(un) - 3)])
+        #: the axes the compiled kernels take after the tables
+        self.axes = SurrogateAxes(self.u_nodes, self.lag_den, self.xf0, self.dxf, self.nf, self.t0, self.inv_dt,
+                                  self.nt)
 
     # ------------------------------------------------------------------ cache
     def _probe(self) -> Dict[str, np.ndarray]:

@@ -39,7 +39,7 @@ class Counting:
 def _tables_equal(a: ImpactEstimator, b: ImpactEstimator) -> bool:
     for s in a.sensors:
         ta, tb = a.surrogate.tables[s], b.surrogate.tables[s]
-        arrays = [(ta.coef, tb.coef), (ta.dcoef, tb.dcoef), (ta.basis, tb.basis), (ta.dbasis, tb.dbasis),
+        arrays = [(ta.coef, tb.coef), (ta.basis, tb.basis),
                   (ta.rank, tb.rank), (ta.cd, tb.cd), (ta.grid_table, tb.grid_table), (ta.gather_all, tb.gather_all)]
         if not all(x.shape == y.shape and np.array_equal(x, y) for x, y in arrays):
             return False
