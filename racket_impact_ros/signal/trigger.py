@@ -136,8 +136,8 @@ class BandEnergyTrigger:
         if t.shape[0] == 0 or not self.usable:
             return []
         x = self._hold_nonfinite(a.astype(np.float64), f)
-        t, x = self._bridge_gaps(t, x)
-        env = self._envelope(t, x)
+        t, x, dt = self._bridge_gaps(t, x)
+        env = self._envelope(t, x, dt)
         floor = self._floor(env)
         self.last_t = int(t[-1])
         self.last_x = x[-1].copy()
@@ -163,12 +163,13 @@ class BandEnergyTrigger:
         prev[0] = self.last_t if self.last_t is not None else t[0]
         return t - prev
 
-    def _bridge_gaps(self, t: np.ndarray, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def _bridge_gaps(self, t: np.ndarray, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gaps up to ``bridge_gap_s`` filled with linearly interpolated samples (fed to the
-        filters only), so that a dropout neither restarts the filters nor hides an impact."""
+        filters only), so that a dropout neither restarts the filters nor hides an impact;
+        returns times (ns), samples and the time steps (ns) before each sample."""
         dt = self._steps(t)
         if not dt.max() > 1.5 * self.period_ns:
-            return t, x
+            return t, x, dt
         bridge_max = self.cfg.bridge_gap_s * 1e9
         ins_at, ins_t, ins_x = [], [], []
         for j in np.flatnonzero(dt > 1.5 * self.period_ns):
@@ -183,15 +184,15 @@ class BandEnergyTrigger:
             ins_t.append(t[j] - dt[j] + np.round(w[:, 0] * dt[j]).astype(np.int64))
             ins_x.append(xa[None, :] * (1 - w) + x[j][None, :] * w)
         if not ins_at:
-            return t, x
+            return t, x, dt
         at = np.concatenate(ins_at)
-        return np.insert(t, at, np.concatenate(ins_t)), np.insert(x, at, np.concatenate(ins_x), axis=0)
+        t = np.insert(t, at, np.concatenate(ins_t))
+        return t, np.insert(x, at, np.concatenate(ins_x), axis=0), self._steps(t)
 
-    def _envelope(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def _envelope(self, t: np.ndarray, x: np.ndarray, dt: np.ndarray) -> np.ndarray:
         """Band-pass energy of the three axes smoothed by the one-pole envelope ((m/s^2)^2);
-        the band-pass restarts from the sample after each gap longer than 4 periods (and at
-        the stream's start), with ``settle_s`` of suppressed triggers."""
-        dt = self._steps(t)
+        the band-pass restarts from the sample after each gap (``dt``, ns) longer than 4
+        periods (and at the stream's start), with ``settle_s`` of suppressed triggers."""
         n = t.shape[0]
         restarts = np.flatnonzero(dt > 4 * self.period_ns) if dt.max() > 4 * self.period_ns else np.zeros(0, np.int64)
         if self.zi is None:
