@@ -4,7 +4,7 @@ repeated stamps, a stuck sensor, a clock stepping back, clipping after an impact
 may raise; every record must encode as strict JSON; the strokes the damage does not
 touch are still found, once each; clipped windows are flagged."""
 import dataclasses
-from typing import Callable, Dict
+from typing import Callable, Dict, Tuple
 
 import numpy as np
 import pytest
@@ -81,8 +81,8 @@ def _clipped_after(st, hit_ns):
     return dataclasses.replace(st, accel=a)
 
 
-#: (sensor, damage, whether it reaches past the damaged stroke)
-CASES: Dict[str, tuple] = {
+#: (sensor, damage(stream, hit time ns) -> stream, whether it reaches past the damaged stroke)
+CASES: Dict[str, Tuple[str, Callable[[SensorStream, int], SensorStream], bool]] = {
     'grip starts 2.8 ms before a hit': ('grip', _starts_before, False),
     'grip stops 20 ms after a hit': ('grip', _stops_after, True),
     'grip gap across a hit': ('grip', _gap_across, False),
@@ -98,7 +98,6 @@ CASES: Dict[str, tuple] = {
 @pytest.mark.parametrize('case', list(CASES))
 def test_hostile_stream_gives_records_not_errors(session, pipeline, case):
     sensor, damage, lasting = CASES[case]
-    damage: Callable[[SensorStream, int], SensorStream]
     hits = np.array([t['impact_time_ns'] for t in session.truth], np.int64)
     k = 2                                    # the damaged stroke, inside the session
     streams = dict(session.streams)

@@ -173,7 +173,6 @@ class _Assembly:
     """M, C, K being assembled over the frame's DOFs and the configuration's extra ones."""
 
     frame: Frame
-    dofs: _Dofs
     m: np.ndarray
     c: np.ndarray
     k: np.ndarray
@@ -223,7 +222,7 @@ def _frame_assembly(frame: Frame, frame_hit: bool, hand: bool) -> Tuple[_Assembl
     sa = dofs.add('arm', 4) if hand else None
     sr = dofs.add('roll', 1) if hand else None
     n = dofs.size
-    asm = _Assembly(frame, dofs, np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), sb, st)
+    asm = _Assembly(frame, np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), sb, st)
     asm.m[sb, sb] = frame.mb
     asm.k[sb, sb] = frame.kb
     asm.m[st, st] = frame.mt
