@@ -17,7 +17,13 @@ change per unit impulse: simulated, the grip acceleration integrated and
 averaged over 2-10 ms after the contact (one period of the held frame's first
 mode, which averages it out, before the hand pushes back); model, Eq 29's
 1/(M_R + M_H) + (x_j - x_G)(x_s - x_G)/I_G. Its slope over the face is what
-the rigid part of the inverse estimate reads the location from.
+the rigid part of the inverse estimate reads the location from. The wrist
+columns do the same for the wrist sensor (simulated: the forearm at the wrist
+joint; model: the layout's wrist point, the joint behind the hand on the
+racket + hand + arm body, before the tissue filter, whose gain at DC is 1),
+with the impact point where each crosses zero (the wrist's centre of
+percussion: a hit there leaves the wrist still) and the slope of the
+wrist / grip ratio, which no sensor gain changes.
 """
 from __future__ import annotations
 
@@ -73,24 +79,41 @@ def rigid_row(predictor: Predictor, x: float, v: float) -> dict:
     t = stroke.response_t
     velocity = np.cumsum(stroke.response['grip_z']) * (t[1] - t[0])
     after = (t >= contact.t[-1] + RIGID_WINDOW_S[0]) & (t < contact.t[-1] + RIGID_WINDOW_S[1])
+    wrist_velocity = np.cumsum(stroke.response['wrist_z']) * (t[1] - t[0])
     p = predictor.predict(ball_speed_in_mps=v, racket_speed_mps=0.0, location_m=x, support='hand', waveforms=False)
+    per_force = predictor.rigid_accel_per_force(x)
     return {'x': x, 'impulse_sim': impulse, 'impulse_model': 2.0 * p.shock_peak_force_n * p.shock_contact_time_s / np.pi,
             'grip_per_impulse_sim': float(velocity[after].mean()) / impulse,
-            'grip_per_impulse_model': float(predictor.system.rigid_accel_per_force(x, predictor.grip_sensor_m))}
+            'grip_per_impulse_model': per_force['grip'],
+            'wrist_per_impulse_sim': float(wrist_velocity[after].mean()) / impulse,
+            'wrist_per_impulse_model': per_force['wrist']}
+
+
+def zero_crossing_m(x: np.ndarray, y: np.ndarray) -> float:
+    """Where the straight line fitted to y(x) crosses zero (m; may lie off the face)."""
+    slope, intercept = np.polyfit(x, y, 1)
+    return float(-intercept / slope)
 
 
 def print_rigid(predictor: Predictor) -> None:
     """The --rigid table and the slopes of grip velocity per impulse over the face."""
     rows = [rigid_row(predictor, float(x), RIGID_SPEED_MPS) for x in RIGID_LOCATIONS_M]
-    print('\n| x (mm) | impulse sim / model (N s) | grip velocity per impulse sim / model (m/s per N s) |')
-    print('|---|---|---|')
+    print('\n| x (mm) | impulse sim / model (N s) | grip velocity per impulse sim / model (m/s per N s) '
+          '| wrist velocity per impulse sim / model |')
+    print('|---|---|---|---|')
     for r in rows:
         print(f"| {r['x'] * 1e3:.0f} | {r['impulse_sim']:.3f} / {r['impulse_model']:.3f} | "
-              f"{r['grip_per_impulse_sim']:.3f} / {r['grip_per_impulse_model']:.3f} |")
+              f"{r['grip_per_impulse_sim']:.3f} / {r['grip_per_impulse_model']:.3f} | "
+              f"{r['wrist_per_impulse_sim']:+.3f} / {r['wrist_per_impulse_model']:+.3f} |")
     x = np.array([r['x'] for r in rows])
-    for key in ('grip_per_impulse_sim', 'grip_per_impulse_model'):
+    for key in ('grip_per_impulse_sim', 'grip_per_impulse_model', 'wrist_per_impulse_sim', 'wrist_per_impulse_model'):
         slope = np.polyfit(x, [r[key] for r in rows], 1)[0]
         print(f'{key}: slope {slope:.2f} per m over the face')
+    for source in ('sim', 'model'):
+        wrist = np.array([r[f'wrist_per_impulse_{source}'] for r in rows])
+        ratio = wrist / np.array([r[f'grip_per_impulse_{source}'] for r in rows])
+        print(f'wrist ({source}): zero at {zero_crossing_m(x, wrist) * 1e3:.0f} mm; wrist / grip ratio slope '
+              f'{np.polyfit(x, ratio, 1)[0]:.2f} per m')
 
 
 def main() -> None:
