@@ -28,6 +28,7 @@ from racket_impact_ros.bag.encodings import (
 )
 from racket_impact_ros.bag.storage import BagError, StorageFile, open_mcap, open_sqlite
 from racket_impact_ros.bag.typestore import build_typestore
+from racket_impact_ros.bag.unstamped import Restamper
 from racket_impact_ros.streams import SENSOR_TOPICS, SENSORS, TRUTH_TOPIC, SensorStream
 
 __all__ = ['BagError', 'TopicInfo', 'BagSource', 'open_bag', 'read_segments', 'SEGMENT_PREFIX']
@@ -296,7 +297,9 @@ class BagSource:
         """Decode the accelerometer topics into one SensorStream per sensor.
 
         Undecodable messages are skipped and counted in ``warnings``
-        (BagError when strict); non-increasing sample times are reported.
+        (BagError when strict); non-increasing sample times are reported. A stream whose
+        driver left header.stamp at 0 is stamped with the bag's receive times
+        (``bag.unstamped``), with a warning.
         """
         chosen = self.sensor_topics(mapping)
         by_topic = {t: s for s, t in chosen.items()}
@@ -305,6 +308,7 @@ class BagSource:
         bad: Dict[str, List[str]] = {t: [] for t in by_topic}
         pieces: Dict[str, List[Tuple[np.ndarray, np.ndarray]]] = {t: [] for t in by_topic}
         frames: Dict[str, List[str]] = {t: [] for t in by_topic}
+        restampers = {t: Restamper(enc[t]) for t in by_topic}
 
         def decode_chunk(topic: str) -> None:
             """Decode the raw messages gathered for ``topic`` and let their bytes go."""
@@ -318,12 +322,13 @@ class BagSource:
             frames[topic] += [f for f in fr if f not in frames[topic]]
 
         # decoded in chunks as they are read: the raw bytes of a whole bag are never all held
-        for topic, _typ, _ts, raw in self.iter_raw(topics=list(by_topic)):
-            raws[topic].append(raw)
+        for topic, _typ, ts, raw in self.iter_raw(topics=list(by_topic)):
+            raws[topic] += restampers[topic](raw, ts)
             if len(raws[topic]) >= DECODE_CHUNK:
                 decode_chunk(topic)
         out: Dict[str, SensorStream] = {}
         for topic, sensor in by_topic.items():
+            raws[topic] += restampers[topic].flush()
             if raws[topic] or not pieces[topic]:
                 decode_chunk(topic)
             times = np.concatenate([t for t, _a in pieces[topic]])
@@ -337,6 +342,10 @@ class BagSource:
                 self.warnings.append(msg)
                 if self.strict:
                     raise BagError(f'{self.path}: {msg}')
+            if restampers[topic].restamped:
+                self.warnings.append(f'{topic}: {restampers[topic].restamped} message(s) without a header stamp '
+                                     '(0): stamped from the bag receive times on a steady sample clock, about '
+                                     'one transport delay late (bag.unstamped)')
             rate = 0.0
             if len(times) > 1:
                 steps = np.diff(times)

@@ -6,6 +6,8 @@ every stroke is still reported once.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -23,9 +25,10 @@ def _single(edit=None, params=None, encoding=None, items=None, expect=3, rate=RA
         rig.play(feed, rate_factor=rate)
         events = rig.wait_events(expect, timeout=90.0)
         diags = rig.fresh_diagnostics()
-        assert rig.alive()
+        alive = rig.alive()
     finally:
         code, err = rig.close()
+    assert alive, err[-3000:]
     assert code == 0 and 'Traceback' not in err, err
     return events, truth, diags
 
@@ -108,6 +111,30 @@ def test_imu_without_rep145_markers():
     assert 0 < int(wrist['values']['decode_errors']) <= len(range(7, n, 500))
     assert 'linear_acceleration marked absent' in wrist['message']
     assert diags['impact_predictor: elbow input']['values']['imu_without_rep145_markers'] == '0'
+
+
+def test_sensors_whose_driver_leaves_the_stamp_at_zero():
+    """Every block of all three sensors with header.stamp 0, published in real time as each
+    block's last sample is in: stamped from their arrival on a steady sample clock
+    (bag.unstamped), so each stroke is found once, with no overlap or gap in its windows and
+    its estimate made, and the diagnostics say how many messages were stamped so. Truth
+    records stay on the session clock, which the arrival stamps are not on: not used here."""
+    def items(blocks, truth):
+        # published when each block's last sample is in, without its stamp
+        return F.merge({s: [(F.block_end_s(b), encodings.encode_block(dataclasses.replace(b, stamp_ns=0)))
+                            for b in bl] for s, bl in blocks.items()})
+    events, truth, diags = _single(params={'use_truth': False}, items=items, rate=1.0)
+    assert len(events) == len(truth)
+    onsets = np.array([e['onset_ns'] for e in events])
+    strokes = np.array([r['impact_time_ns'] for r in truth])
+    # arrival stamps are wall clock: the strokes' spacing survives, to the transport's jitter
+    np.testing.assert_allclose(np.diff(onsets), np.diff(strokes), atol=5e6)
+    for event in events:     # on a steady clock: no overlap dropped, no gap left, an estimate made
+        assert not {'out_of_order_input', 'gap_in_window', 'no_prediction'} & set(event['flags']), event['flags']
+    for sensor in SENSORS:
+        status = diags[f'impact_predictor: {sensor} input']
+        assert int(status['values']['stamped_on_arrival']) > 0
+        assert 'without a header stamp (0): stamped from their arrival' in status['message']
 
 
 def test_malformed_truth_and_event_records():
