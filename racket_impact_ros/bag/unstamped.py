@@ -4,8 +4,9 @@ Some accelerometer drivers (a microcontroller bridge, a quick script) publish
 Imu or block messages without stamping them: every ``header.stamp`` is 0.
 Aligned on those stamps, a stream would be one instant, every sample a
 duplicate. The only time such a message carries is when it was received:
-the bag's receive time offline, the node's clock live. ``Restamper`` stamps
-such messages from it, through an ``ArrivalClock``, the same way in both.
+the bag's receive time offline, the time the node's callback runs live.
+``Restamper`` stamps such messages from it, through an ``ArrivalClock``, the
+same way in both.
 
 A message is never received before its samples were taken, and a sensor
 samples at a steady rate. So for the k-th sample of a stream (counted from
@@ -54,7 +55,8 @@ from racket_impact_ros.bag.encodings import EncodingError, decode_block, peek_st
 
 #: length (s) of the running window whose least offset the arrival clock takes
 WINDOW_S = 0.5
-#: an offset this far (s) above the window's least (or half a message's length, if more) is a loss
+#: an offset this far (s) above the window's least (or half a message's length, if more), LOSS_RUN
+#: messages in a row, is a loss; a least offset that changes by more is taken at once, not slewed
 JUMP_S = 0.002
 #: receive intervals (s of messages) an Imu stream's clock learns its sample period from
 LEARN_S = 1.0

@@ -80,8 +80,11 @@ def test_blocks_give_the_same_triggers(block):
     whole = _run(times, accel)
     assert len(whole) == 2
     cut = _run(times, accel, block=block)
-    assert [(c['trigger_ns'], c['floor'], c['score']) for c in cut] == \
-        [(c['trigger_ns'], c['floor'], c['score']) for c in whole]
+    assert [c['trigger_ns'] for c in cut] == [c['trigger_ns'] for c in whole]
+    # the floor and score to rounding: numpy's pairwise sums may split a frame differently
+    # with the array's alignment (one run in many gave them 1 ulp apart)
+    np.testing.assert_allclose([(c['floor'], c['score']) for c in cut], [(c['floor'], c['score']) for c in whole],
+                               rtol=1e-12, atol=0.0)
 
 
 def test_stream_too_slow_for_the_band_never_triggers():
