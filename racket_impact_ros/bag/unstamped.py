@@ -30,9 +30,13 @@ An offset that stays more than ``JUMP_S`` or half a message's length above
 the least one for ``LOSS_RUN`` messages in a row, without falling, means
 messages were lost: a new stretch starts there (a gap in the samples, as
 there was in the data; the run's own messages are placed as if nothing was
-lost). Messages held up and delivered in a burst (a busy receiver) are
-raised too, but their offsets fall by about a message's length each, and
-the clock places them where they belong. T comes from a
+lost); one raised by ``RESTART_S`` or more starts it at once (a driver that
+paused or restarted). Messages held up and delivered in a burst (a busy
+receiver) are raised too, but their offsets fall by about a message's
+length each, and the clock places them where they belong; the least offset
+ages out of the window only for one within ``JUMP_S`` of it, so a stall
+longer than the window does not make the held-up messages' delay the
+clock's. T comes from a
 block's own ``t`` offsets; a per-sample Imu carries none, so its clock first
 learns T from the receive times over ``LEARN_S`` of messages, stamping
 them on receipt (never going back) until then.
@@ -64,6 +68,8 @@ LEARN_S = 1.0
 SLEW = 0.25
 #: messages in a row whose raised, not falling offset means messages were lost
 LOSS_RUN = 5
+#: an offset raised this much (s) is a driver that paused or restarted: a new stretch at once
+RESTART_S = 1.0
 _STAMP_OFFSET = 4          # after the CDR encapsulation header
 
 
@@ -119,8 +125,7 @@ class ArrivalClock:
         while self._mins and self._mins[-1][1] >= offset:
             self._mins.pop()
         self._mins.append((r, offset))
-        while r - self._mins[0][0] > WINDOW_S * 1e9:
-            self._mins.popleft()
+        self._expire(r)
         first = self._mins[0][1] + self._count * period
         if not fresh and abs(first - self._next) <= JUMP_S * 1e9:
             first = min(max(first, self._next - SLEW * period), self._next + SLEW * period)
@@ -128,13 +133,25 @@ class ArrivalClock:
         self._next = first + n * period
         return self._origin + int(round(first))
 
+    def _expire(self, r: float) -> None:
+        """Drop the least offsets older than ``WINDOW_S``, but only for one at most ``JUMP_S``
+        above it: a raised successor after a stall longer than the window (messages held up)
+        must not become the clock's least delay; messages really lost end the stretch instead
+        (``_lost``)."""
+        while len(self._mins) > 1 and r - self._mins[0][0] > WINDOW_S * 1e9 \
+                and self._mins[1][1] - self._mins[0][1] <= JUMP_S * 1e9:
+            self._mins.popleft()
+
     def _lost(self, offset: float, threshold: float) -> bool:
         """Whether ``offset`` (ns) ends a run of ``LOSS_RUN`` raised offsets (beyond ``threshold``
         ns above the window's least) that did not fall over the run (a burst's fall by about a
-        message each)."""
+        message each), or is raised by ``RESTART_S`` or more (the driver paused or restarted)."""
         if not self._mins or offset - self._mins[0][1] <= threshold:
             self._raised = []
             return False
+        if offset - self._mins[0][1] >= RESTART_S * 1e9:
+            self._raised = []
+            return True
         self._raised.append(offset)
         if len(self._raised) < LOSS_RUN:
             return False

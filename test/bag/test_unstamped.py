@@ -116,6 +116,26 @@ def test_a_burst_from_a_busy_receiver_is_not_a_loss():
     assert late[100:].min() >= 100_000 and late[100:].max() <= 200_000
 
 
+def test_a_stall_longer_than_the_window_is_not_taken_for_the_delay():
+    """The receiver stalls for 0.8 s (longer than the clock's 0.5 s window), then drains
+    what came meanwhile at 1 ms a block: the least offset must not age out to the held-up
+    blocks' delay (the clock would jump 0.8 s ahead and then overlap its way back). Every
+    block stays late by the least delay, on a steady clock, no loss declared."""
+    rate, n, count = 20000.0, 200, 800
+    period = 1e9 / rate
+    rng = np.random.default_rng(1)
+    first = 1_000_000_000 + np.round(np.arange(count) * n * period).astype(np.int64)
+    received = first + round((n - 1) * period) + rng.uniform(100_000, 600_000, count).astype(np.int64)
+    held = np.flatnonzero((received >= 3_000_000_000) & (received < 3_800_000_000))
+    received[held] = 3_800_000_000 + np.arange(held.size) * 1_000_000
+    received = np.maximum.accumulate(received)                     # nothing overtakes the backlog
+    clock = ArrivalClock()
+    got = arrival_times(clock, received, n, period)
+    assert clock.losses == 0
+    assert np.all(np.abs(np.diff(got) - n * period) <= 0.25 * period + 1)
+    assert (got - first)[100:].max() <= 250_000                    # near the least of 0.1-0.6 ms
+
+
 def test_an_imu_clock_learns_its_period_then_keeps_steady():
     """Per-sample messages at 1 kHz received 0-2 ms late: stamped on receipt (never going
     back) while the clock learns the period over its first second, then steady at it, late
