@@ -298,8 +298,8 @@ class BagSource:
 
         Undecodable messages are skipped and counted in ``warnings``
         (BagError when strict); non-increasing sample times are reported. A stream whose
-        driver left header.stamp at 0 is stamped with the bag's receive times
-        (``bag.unstamped``), with a warning.
+        driver left header.stamp at 0 is stamped from the bag's receive times on a steady
+        sample clock (``bag.unstamped``), with a warning.
         """
         chosen = self.sensor_topics(mapping)
         by_topic = {t: s for s, t in chosen.items()}

@@ -36,10 +36,11 @@ receiver) are raised too, but their offsets fall by about a message's
 length each, and the clock places them where they belong; the least offset
 ages out of the window only for one within ``JUMP_S`` of it, so a stall
 longer than the window does not make the held-up messages' delay the
-clock's. T comes from a
-block's own ``t`` offsets; a per-sample Imu carries none, so its clock first
-learns T from the receive times over ``LEARN_S`` of messages, stamping
-them on receipt (never going back) until then.
+clock's.
+
+T comes from a block's own ``t`` offsets; a per-sample Imu carries none, so
+its clock first learns T from the receive times over ``LEARN_S`` of
+messages, stamping them on receipt (never going back) until then.
 
 A stamp of exactly 0 on one message is not proof of a missing stamp: a
 session clock that starts at zero stamps its first message 0 (the
