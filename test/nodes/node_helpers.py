@@ -120,8 +120,15 @@ class Collector:
         return predicate()
 
     def close(self) -> None:
+        """Stop spinning, then take the node out of its executor before destroying it. A spin
+        thread still inside a callback after 30 s keeps the node (the process's exit ends it):
+        destroying a node under a running wait set is what rcl must not see."""
         self._running = False
-        self._thread.join(timeout=2.0)
+        self._thread.join(timeout=30.0)
+        if self._thread.is_alive():
+            return
+        self.executor.remove_node(self.node)
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
