@@ -19,7 +19,6 @@ from sensor_msgs.msg import Imu, PointCloud2
 from std_msgs.msg import String
 
 from racket_impact_ros.bag import encodings
-from racket_impact_ros.bag.unstamped import Restamper
 from racket_impact_ros.derived import waveform_raw
 from racket_impact_ros.nodes.common import (WAVEFORM_DEPTH, ParameterChoices, declare, qos_from, record_qos, run_node,
                                             sensor_depth)
@@ -139,7 +138,7 @@ class ImpactPredictor(Node):
                   lo=0, hi=100000, read_only=True)
         reliable = d('qos_reliable', True, 'Reliable (true) or best-effort (false) sensor QoS.', read_only=True)
         self.decoders = {}
-        self.restampers: Dict[str, Restamper] = {}
+        self.unstamped: Dict[str, int] = {s: 0 for s in SENSORS}
         self.imu_sensors = set()
         self.subs = []
         for sensor in SENSORS:
@@ -147,7 +146,6 @@ class ImpactPredictor(Node):
             encoding = d(f'{sensor}_encoding', 'block', f'{sensor} stream encoding.', choices=ENCODINGS,
                          read_only=True)
             self.decoders[sensor] = DECODERS[encoding]
-            self.restampers[sensor] = Restamper(encoding)
             if encoding == 'imu':
                 self.imu_sensors.add(sensor)
             qos = qos_from(reliable, sensor_depth(depth, encoding))
@@ -155,17 +153,11 @@ class ImpactPredictor(Node):
                                                       lambda raw, s=sensor: self._on_sensor(s, raw), qos, raw=True))
 
     def _on_sensor(self, sensor: str, raw: bytes) -> None:
-        """One sensor message, stamped from the time its callback runs when its driver left the
-        stamp at 0 (``bag.unstamped``): decoded, pushed, and any impact whose window closed
-        emitted. (The middleware's own reception time, rclpy's MessageInfo, would be closer,
-        but the events executor this node spins with fails on callbacks that take it.)"""
-        for message in self.restampers[sensor](raw, time.time_ns()):
-            self._on_message(sensor, message)
-
-    def _on_message(self, sensor: str, raw: bytes) -> None:
         """Decode one message, push it and emit any impact whose window closed."""
         try:
             block = self.decoders[sensor](raw, sensor)
+            if block.stamp_ns == 0:
+                self.unstamped[sensor] += 1
             if sensor in self.imu_sensors:
                 orientation, gyro, accel = encodings.imu_covariance_markers(raw)
                 if accel == -1.0:
@@ -256,10 +248,10 @@ class ImpactPredictor(Node):
         if rate is not None and rate < MIN_FIDELITY_RATE_HZ:
             problems.append(f'rate {rate:.0f} Hz below {MIN_FIDELITY_RATE_HZ:.0f} Hz (events flagged '
                             'low_sample_rate)')
-        stamper = self.restampers[sensor]
-        if stamper.restamped:
-            problems.append(f'{stamper.restamped} messages without a header stamp (0): stamped from their arrival '
-                            f'on a steady sample clock ({stamper.clock.losses} restarts after lost messages)')
+        if self.unstamped[sensor] > 1:   # a session clock starting at 0 stamps its first message 0
+            problems.append(f'{self.unstamped[sensor]} messages without a header stamp (0): their samples cannot be '
+                            'aligned live (stamp them in the driver; offline analysis of a recorded bag stamps them '
+                            'from its receive times)')
         if self.imu_unmarked[sensor]:
             problems.append(f'{self.imu_unmarked[sensor]} Imu messages without the REP-145 absent markers '
                             '(orientation/gyro covariance[0] != -1): only linear_acceleration used')
@@ -269,8 +261,7 @@ class ImpactPredictor(Node):
         status.values = [KeyValue(key=k, value=str(v)) for k, v in st.items()]
         status.values.append(KeyValue(key='decode_errors', value=str(self.decode_errors[sensor])))
         status.values.append(KeyValue(key='imu_without_rep145_markers', value=str(self.imu_unmarked[sensor])))
-        status.values.append(KeyValue(key='stamped_on_arrival', value=str(self.restampers[sensor].restamped)))
-        status.values.append(KeyValue(key='arrival_clock_restarts', value=str(self.restampers[sensor].clock.losses)))
+        status.values.append(KeyValue(key='messages_without_stamp', value=str(self.unstamped[sensor])))
         return status
 
     def _processing_status(self, stats: dict) -> DiagnosticStatus:

@@ -17,13 +17,13 @@ from racket_impact_ros.streams import SENSORS
 from rig import RATE, STALE, PredictorRig, one_each as _one_each
 
 
-def _single(edit=None, params=None, encoding=None, items=None, expect=3, rate=RATE):
+def _single(edit=None, params=None, encoding=None, items=None, expect=3, rate=RATE, timeout=90.0):
     rig = PredictorRig(params=params, encoding=encoding)
     try:
         blocks, truth = F.segment(0, edit)
         feed = F.Feed(items(blocks, truth) if items else F.encode_all(blocks), truth)
         rig.play(feed, rate_factor=rate)
-        events = rig.wait_events(expect, timeout=90.0)
+        events = rig.wait_events(expect, timeout=timeout)
         diags = rig.fresh_diagnostics()
         alive = rig.alive()
     finally:
@@ -114,33 +114,20 @@ def test_imu_without_rep145_markers():
 
 
 def test_sensors_whose_driver_leaves_the_stamp_at_zero():
-    """Every block of all three sensors with header.stamp 0, published in real time as each
-    block's last sample is in, two copies of the session back to back: stamped from their
-    arrival on a steady sample clock (bag.unstamped), so each stroke is found once and
-    estimated, and, once the clock has settled (the second copy: a node busy while its first
-    messages queue cannot time those), with the strokes' spacing and no overlap or gap in
-    their windows; the diagnostics say how many messages were stamped so. Truth records
-    stay on the session clock, which the arrival stamps are not on: not used here."""
+    """Every block of all three sensors with header.stamp 0 (a driver that does not stamp):
+    live, such samples cannot be aligned (an arrival clock was tried and gave duplicate events
+    on a loaded machine), so the node says so in its diagnostics, stays up and reports no
+    impact from them (no silent wrong number). Offline, a recorded bag is stamped from its
+    receive times (test/bag/test_unstamped.py)."""
     def items(blocks, truth):
-        later, more = F.segment(1)
-        truth.extend(more)
-        both = {s: blocks[s] + later[s] for s in blocks}
-        # published when each block's last sample is in, without its stamp
         return F.merge({s: [(F.block_end_s(b), encodings.encode_block(dataclasses.replace(b, stamp_ns=0)))
-                            for b in bl] for s, bl in both.items()})
-    events, truth, diags = _single(params={'use_truth': False}, items=items, rate=1.0, expect=6)
-    assert len(events) == len(truth) == 6
-    assert all(e['estimate']['location_m'] is not None for e in events)
-    onsets = np.array([e['onset_ns'] for e in events[3:]])
-    strokes = np.array([r['impact_time_ns'] for r in truth[3:]])
-    # arrival stamps are wall clock: the strokes' spacing survives, to the transport's jitter
-    np.testing.assert_allclose(np.diff(onsets), np.diff(strokes), atol=5e6)
-    for event in events[3:]:
-        assert not {'out_of_order_input', 'gap_in_window', 'no_prediction'} & set(event['flags']), event['flags']
+                            for b in bl] for s, bl in blocks.items()})
+    events, truth, diags = _single(items=items, expect=1, timeout=3.0)
+    assert events == []
     for sensor in SENSORS:
         status = diags[f'impact_predictor: {sensor} input']
-        assert int(status['values']['stamped_on_arrival']) > 0
-        assert 'without a header stamp (0): stamped from their arrival' in status['message']
+        assert int(status['values']['messages_without_stamp']) > 1
+        assert 'without a header stamp (0): their samples cannot be aligned live' in status['message']
 
 
 def test_malformed_truth_and_event_records():
