@@ -3,10 +3,12 @@
 Some accelerometer drivers (a microcontroller bridge, a quick script) publish
 Imu or block messages without stamping them: every ``header.stamp`` is 0.
 Aligned on those stamps, a stream would be one instant, every sample a
-duplicate. The only time such a message carries is when it was received:
-the bag's receive time offline, the time the node's callback runs live.
-``Restamper`` stamps such messages from it, through an ``ArrivalClock``, the
-same way in both.
+duplicate. The only time such a message carries is when it was received,
+the bag's receive time. ``Restamper`` stamps such messages from it, through
+an ``ArrivalClock`` (``bag.reader``). The live node does not: its callback
+times carry its own scheduling, and on a loaded machine the clock then
+reported a stroke twice (README, "Unstamped sensors"); it names such a
+sensor in its diagnostics instead.
 
 A message is never received before its samples were taken, and a sensor
 samples at a steady rate. So for the k-th sample of a stream (counted from
