@@ -77,15 +77,18 @@ def rigid_row(predictor: Predictor, x: float, v: float) -> dict:
     contact = stroke.contact
     impulse = float(np.trapezoid(contact.force, contact.t))
     t = stroke.response_t
-    velocity = np.cumsum(stroke.response['grip_z']) * (t[1] - t[0])
     after = (t >= contact.t[-1] + RIGID_WINDOW_S[0]) & (t < contact.t[-1] + RIGID_WINDOW_S[1])
-    wrist_velocity = np.cumsum(stroke.response['wrist_z']) * (t[1] - t[0])
+
+    def per_impulse(channel: str) -> float:
+        """The channel's velocity (its acceleration integrated) averaged in the window, per N s."""
+        return float((np.cumsum(stroke.response[channel]) * (t[1] - t[0]))[after].mean()) / impulse
+
     p = predictor.predict(ball_speed_in_mps=v, racket_speed_mps=0.0, location_m=x, support='hand', waveforms=False)
     per_force = predictor.rigid_accel_per_force(x)
     return {'x': x, 'impulse_sim': impulse, 'impulse_model': 2.0 * p.shock_peak_force_n * p.shock_contact_time_s / np.pi,
-            'grip_per_impulse_sim': float(velocity[after].mean()) / impulse,
+            'grip_per_impulse_sim': per_impulse('grip_z'),
             'grip_per_impulse_model': per_force['grip'],
-            'wrist_per_impulse_sim': float(wrist_velocity[after].mean()) / impulse,
+            'wrist_per_impulse_sim': per_impulse('wrist_z'),
             'wrist_per_impulse_model': per_force['wrist']}
 
 

@@ -108,13 +108,19 @@ def _cdr_string(out: bytearray, text: bytes) -> None:
     out += b'\x00'
 
 
-def _header_bytes(stamp_ns: int, frame_id: str) -> bytearray:
-    """CDR encapsulation + std_msgs/Header (stamp, frame_id)."""
+def stamp_bytes(stamp_ns: int) -> bytes:
+    """builtin_interfaces/Time of ``stamp_ns`` (ns) as little-endian CDR (int32 sec, uint32
+    nanosec); EncodingError outside the int32 seconds range."""
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     if not -2**31 <= sec < 2**31:
         raise EncodingError(f'stamp {stamp_ns} ns out of the int32 seconds range')
+    return struct.pack('<iI', sec, nsec)
+
+
+def _header_bytes(stamp_ns: int, frame_id: str) -> bytearray:
+    """CDR encapsulation + std_msgs/Header (stamp, frame_id)."""
     out = bytearray(CDR_LE_HEADER)
-    out += struct.pack('<iI', sec, nsec)
+    out += stamp_bytes(stamp_ns)
     _cdr_string(out, frame_id.encode('utf-8'))
     return out
 

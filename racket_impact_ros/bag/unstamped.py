@@ -52,13 +52,12 @@ messages are stamped 0; the first is held until the second decides.
 from __future__ import annotations
 
 import math
-import struct
 from collections import deque
 from typing import Deque, List, Optional, Tuple
 
 import numpy as np
 
-from racket_impact_ros.bag.encodings import EncodingError, decode_block, peek_stamp_ns
+from racket_impact_ros.bag.encodings import EncodingError, decode_block, peek_stamp_ns, stamp_bytes
 
 #: length (s) of the running window whose least offset the arrival clock takes
 WINDOW_S = 0.5
@@ -79,12 +78,8 @@ _STAMP_OFFSET = 4          # after the CDR encapsulation header
 def with_stamp(raw: bytes, stamp_ns: int) -> bytes:
     """``raw`` (a little-endian CDR message starting with a std_msgs/Header) with its
     header.stamp set to ``stamp_ns`` (ns); EncodingError outside the int32 seconds range."""
-    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-    if not -2 ** 31 <= sec < 2 ** 31:
-        raise EncodingError(f'stamp {stamp_ns} ns out of the int32 seconds range')
-    out = bytearray(raw)
-    struct.pack_into('<iI', out, _STAMP_OFFSET, sec, nsec)
-    return bytes(out)
+    stamp = stamp_bytes(stamp_ns)
+    return raw[:_STAMP_OFFSET] + stamp + raw[_STAMP_OFFSET + len(stamp):]
 
 
 class ArrivalClock:
