@@ -24,7 +24,7 @@ import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from racket_impact_ros.signal.roll import (RollCorrection, corrected_estimate, r
 from racket_impact_ros.signal.stamp_delay import stamp_delays_s
 from racket_impact_ros.signal.velocity_step import StepEstimator
 from racket_impact_ros.signal.window_math import sampled_band_limited
-from racket_impact_ros.streams import SENSORS, SHOCK_AXIS
+from racket_impact_ros.streams import SENSORS, SHOCK_AXIS, SensorStream
 
 EVENT_SCHEMA = 'racket_impact/event'
 EVENT_VERSION = 1
@@ -159,7 +159,7 @@ TRUTH_NUMBERS = ('impact_time_ns', 'location_from_grip_end_m', 'relative_speed_m
                  'racket_speed_mps')
 
 
-def truth_usable(record) -> bool:
+def truth_usable(record: object) -> bool:
     """Whether a truth record has every number the pipeline and the report use."""
     try:
         return isinstance(record, dict) and all(np.isfinite(float(record[key])) for key in TRUTH_NUMBERS)
@@ -193,13 +193,13 @@ class TruthIndex:
                 best, best_dt = record, dt
         return best
 
-    def match_window(self, window) -> Optional[dict]:
+    def match_window(self, window: Union[ImpactWindow, EarlyWindow]) -> Optional[dict]:
         """The stroke of a detected window (ImpactWindow or EarlyWindow): nearest its onset within
         ``truth_tolerance_s``."""
         return self.match(window.onset_ns, truth_tolerance_s(window))
 
 
-def truth_tolerance_s(window) -> float:
+def truth_tolerance_s(window: Union[ImpactWindow, EarlyWindow]) -> float:
     """How far (s) a detected onset may lie from its stroke's impact time: ``TRUTH_MATCH_S``, or
     ``TRUTH_MATCH_SAMPLES`` periods of the window's slowest sensor if longer (at most
     ``TRUTH_MATCH_MAX_S``)."""
@@ -262,7 +262,8 @@ class ImpactPipeline:
             from_layout['stamp_delays_s'] = stamp_delays_s(layout)
         return dataclasses.replace(cfg, **from_layout) if from_layout else cfg
 
-    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[WindowEstimate]:
+    def estimate_window(self, window: Union[ImpactWindow, EarlyWindow],
+                        truth: Optional[dict] = None) -> Optional[WindowEstimate]:
         """The estimate stage: inverse estimate and prediction at it, from the samples up to
         ``estimator.input_post_s_at(rate)`` after the onset of ``window`` (an ImpactWindow or
         the detector's EarlyWindow), and the prediction at ``truth`` when its record is known
@@ -588,7 +589,7 @@ def offline_block_s(config: DetectorConfig) -> float:
     return min(0.1, max(0.01, 0.5 * config.max_wait_s))
 
 
-def analyze_streams(pipeline: ImpactPipeline, streams, truth: Sequence[dict] = (),
+def analyze_streams(pipeline: ImpactPipeline, streams: Dict[str, SensorStream], truth: Sequence[dict] = (),
                     block_s: Optional[float] = None) -> List[ImpactResult]:
     """Offline: the live path over whole recordings (blocks pushed in arrival order, then flushed).
 

@@ -44,7 +44,7 @@ from racket_impact_ros.gc_freeze import freeze_startup_objects
 from racket_impact_ros.pipeline import ImpactPipeline, ImpactResult, PresetNames, WindowEstimate
 from racket_impact_ros.prediction_helper import PredictionHelper, start_helper_process
 from racket_impact_ros.process_stop import stop_over_pipe
-from racket_impact_ros.signal.detect import DetectorConfig
+from racket_impact_ros.signal.detect import DetectorConfig, EarlyWindow, ImpactWindow
 from racket_impact_ros.window_worker import PREPARED_LIMIT
 
 #: Longest wait (s) for the child to end at ``close`` before it is terminated.
@@ -103,7 +103,8 @@ class ChildStages:
         self._kept: 'OrderedDict[int, WindowEstimate]' = OrderedDict()
         self._next_key = 0
 
-    def estimate_window(self, window, truth: Optional[dict] = None) -> Optional[EarlyHandle]:
+    def estimate_window(self, window: Union[ImpactWindow, EarlyWindow],
+                        truth: Optional[dict] = None) -> Optional[EarlyHandle]:
         """:meth:`ImpactPipeline.estimate_window`, kept here; None when it gives none."""
         early = self.pipeline.estimate_window(window, truth)
         if early is None:
@@ -114,7 +115,8 @@ class ChildStages:
             self._kept.popitem(last=False)
         return EarlyHandle(self._next_key)
 
-    def process(self, window, truth: Optional[dict] = None, early: Optional[EarlyHandle] = None) -> ImpactResult:
+    def process(self, window: ImpactWindow, truth: Optional[dict] = None,
+                early: Optional[EarlyHandle] = None) -> ImpactResult:
         """:meth:`ImpactPipeline.process` with the kept estimate stage of ``early``."""
         kept = self._kept.pop(early.key, None) if isinstance(early, EarlyHandle) else None
         result = self.pipeline.process(window, truth, kept)
@@ -244,12 +246,13 @@ class PipelineProcess:
         """The child's prediction helper's process id (None when there is none)."""
         return self._helper.pid if self._helper is not None else None
 
-    def estimate_window(self, window, truth: Optional[dict] = None) -> Union[EarlyHandle, WindowEstimate, None]:
+    def estimate_window(self, window: Union[ImpactWindow, EarlyWindow],
+                        truth: Optional[dict] = None) -> Union[EarlyHandle, WindowEstimate, None]:
         """:meth:`ImpactPipeline.estimate_window`, in the child (which keeps the result and gives
         its EarlyHandle; the fallback's is the WindowEstimate itself)."""
         return self._call('estimate_window', self.fallback.estimate_window, window, truth)
 
-    def process(self, window, truth: Optional[dict] = None,
+    def process(self, window: ImpactWindow, truth: Optional[dict] = None,
                 early: Union[EarlyHandle, WindowEstimate, None] = None) -> ImpactResult:
         """:meth:`ImpactPipeline.process`, in the child. early: what ``estimate_window`` gave
         (an EarlyHandle from the child; a WindowEstimate when the fallback made it); one the

@@ -32,12 +32,16 @@ from __future__ import annotations
 import multiprocessing
 import signal
 from collections import deque
-from typing import Callable, Dict, Optional, Tuple
+from typing import TYPE_CHECKING, Callable, Dict, Optional, Tuple
 
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.prediction_points import (PointValues, SigmaPlan, SigmaPoints, assemble, difference_point,
                                                  sigma_plan)
 from racket_impact_ros.process_stop import stop_over_pipe
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.process import BaseProcess
 
 #: Longest wait (s) for the helper to build its predictor, and for it to end at ``close``.
 START_TIMEOUT_S = 60.0
@@ -94,7 +98,7 @@ def _helper_main(conn, objects: dict, support: str) -> None:
         return
 
 
-def start_helper_process(objects: dict, support: str):
+def start_helper_process(objects: dict, support: str) -> Tuple[BaseProcess, Connection]:
     """Start a helper process ('spawn', daemonic) for a Predictor of ``objects`` (its keyword
     arguments: racket, ball, strings, arm, layout) with rebound numbers for ``support``;
     returns (process, connection): the connection is the requests' end, to be handed to a
@@ -119,8 +123,9 @@ class PredictionHelper:
     says why. ``spawn`` starts a helper and its client at once.
     """
 
-    def __init__(self, conn, process=None, start_timeout_s: float = START_TIMEOUT_S,
-                 on_failure: Callable[[str], None] = lambda reason: None):
+    def __init__(self, conn: Optional[Connection], process: Optional[BaseProcess] = None,
+                 start_timeout_s: float = START_TIMEOUT_S,
+                 on_failure: Callable[[str], None] = lambda reason: None) -> None:
         self.failed: Optional[str] = None
         self._on_failure = on_failure
         self._conn = conn

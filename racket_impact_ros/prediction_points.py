@@ -16,7 +16,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Predictor
+from racket_impact_ros.model.predictor import DEFAULT_DURATION_S, Prediction, Predictor
 
 #: the perturbed predictions search their peaks up to the last lobe of the central
 #: prediction reaching this fraction of its peak (a step of half a sigma cannot double a
@@ -52,7 +52,7 @@ class SigmaPoints:
     roll_compliance_per_kg: float = 0.0
 
 
-def prediction_record(prediction) -> dict:
+def prediction_record(prediction: Prediction) -> dict:
     """The event's ``prediction`` object from a Prediction (inputs dropped, speeds named)."""
     record = prediction.to_dict(include_inputs=False)
     record['ball_speed_in_mps'] = prediction.ball_speed_in_mps
@@ -61,7 +61,7 @@ def prediction_record(prediction) -> dict:
     return record
 
 
-def peak_horizon_s(prediction) -> float:
+def peak_horizon_s(prediction: Prediction) -> float:
     """How long after contact (s) a slightly perturbed prediction's peaks can lie: every lobe
     that could become a peak (at least ``PEAK_RIVAL_FRACTION`` of the peak of ``prediction``,
     made with waveforms, on any sensor) lies before it, with a margin; at most the
@@ -74,7 +74,7 @@ def peak_horizon_s(prediction) -> float:
 
 def prediction_at(predictor: Predictor, support: str, location_m: float, relative_speed_mps: float,
                   duration_s: float = DEFAULT_DURATION_S, waveforms: bool = False,
-                  roll_compliance_per_kg: float = 0.0):
+                  roll_compliance_per_kg: float = 0.0) -> Prediction:
     """Predictor output for a stroke at ``location_m`` (m from the grip end) with relative speed
     ``relative_speed_mps`` (m/s): the racket speed at the point from the swing model, the ball
     the rest; peaks over ``duration_s`` (s) after contact; rebound numbers for ``support``;

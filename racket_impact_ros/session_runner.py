@@ -185,11 +185,14 @@ class _Listener:
             self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
 
     def spin_for(self, seconds: float) -> None:
+        """Handle incoming reports, events and diagnostics for ``seconds`` (s)."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.rclpy.spin_once(self.node, timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
 
     def progress(self, elapsed: float) -> str:
+        """Progress line at ``elapsed`` (s): impacts, reports, input rate per sensor (Hz) and samples
+        missing or dropped so far."""
         rates = []
         drops = 0
         for name, values in sorted(self.diagnostics.items()):
@@ -202,6 +205,7 @@ class _Listener:
                 f'{", ".join(rates) or "no sensor data yet"}; missing/dropped samples {drops}')
 
     def close(self) -> None:
+        """Destroy the listener node and shut rclpy down."""
         self.node.destroy_node()
         self.rclpy.try_shutdown()
 

@@ -85,12 +85,15 @@ class BagMessageSource(MessageSource):
             self._pass += 1
 
     def next(self) -> Optional[OutMessage]:
+        """The next replayed message (time in ns from the first one), or None when the bag is exhausted."""
         return next(self._iter, None)
 
     def describe(self) -> str:
+        """One line for the log: the bag path and which topic feeds which key."""
         return f'bag {self.path}: ' + ', '.join(f'{k}<-{t}' for t, k in self.key_of.items())
 
     def close(self) -> None:
+        """Close the bag's files."""
         self.bag.close()
 
 
@@ -205,6 +208,7 @@ class SimMessageSource(MessageSource):
         return True
 
     def next(self) -> Optional[OutMessage]:
+        """The next simulated message in publishing order, or None at the end of the session."""
         while self._cursor >= len(self._queue):
             if not self._refill():
                 return None
@@ -217,6 +221,7 @@ class SimMessageSource(MessageSource):
         self._ahead.shutdown(wait=False, cancel_futures=True)
 
     def describe(self) -> str:
+        """One line for the log: session size (strokes or s), seed, sample rate (Hz), sensors and racket."""
         plan = self.plan
         size = f'{plan.n_strokes} strokes' if not plan.duration_s else f'{plan.duration_s:g} s'
         return (f'simulated session ({size}, seed {plan.seed}, {self.settings.sample_rate_hz:g} Hz, '

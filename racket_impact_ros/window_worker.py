@@ -102,7 +102,7 @@ class WindowWorker:
         with self._count_lock:
             return self._outstanding
 
-    def add_truth(self, record) -> bool:
+    def add_truth(self, record: dict) -> bool:
         """Remember a truth record (False when incomplete) and re-examine the held windows."""
         with self._truth_lock:
             ok = self._truth.add(record)

@@ -21,11 +21,14 @@ from __future__ import annotations
 
 import struct
 from functools import lru_cache
-from typing import Iterable, List, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from racket_impact_ros.streams import BLOCK_TYPE, IMU_TYPE, STRING_TYPE, SampleBlock
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
 
 __all__ = [
     'EncodingError', 'encode_block', 'decode_block', 'encode_imu', 'decode_imu',
@@ -73,13 +76,13 @@ def encoding_of_type(typename: str) -> str:
 
 
 @lru_cache(maxsize=1)
-def jazzy_typestore():
+def jazzy_typestore() -> Typestore:
     """The rosbags type store with the ROS 2 Jazzy message definitions."""
     from rosbags.typesys import Stores, get_typestore
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def deserialize(raw: bytes, typename: str, typestore=None) -> object:
+def deserialize(raw: bytes, typename: str, typestore: Optional[Typestore] = None) -> object:
     """Deserialize any CDR message of the Jazzy store (or of ``typestore``).
 
     Old type names are normalised.  Raises EncodingError with the reason when
@@ -141,9 +144,12 @@ class _Cursor:
         self.pos = 4
 
     def align(self, n: int) -> None:
+        """Advance the read position to the next multiple of ``n`` bytes after the CDR header."""
         self.pos += _pad(self.pos - 4, n)
 
-    def take(self, fmt: str, size: int, align: int):
+    def take(self, fmt: str, size: int, align: int) -> Tuple[Any, ...]:
+        """The values of struct format ``fmt`` (``size`` bytes, aligned to ``align`` bytes) at the read
+        position, which moves past them; EncodingError when the message is too short."""
         self.align(align)
         end = self.pos + size
         if end > len(self.buf):
@@ -153,6 +159,7 @@ class _Cursor:
         return vals
 
     def string(self) -> str:
+        """The CDR string (uint32 length incl. NUL, UTF-8 bytes, NUL) at the read position."""
         (n,) = self.take('<I', 4, 4)
         end = self.pos + n
         if n == 0 or end > len(self.buf):

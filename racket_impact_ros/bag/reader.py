@@ -17,7 +17,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path, PurePath
-from typing import Dict, Iterable, Iterator, List, Mapping, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, Iterable, Iterator, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 import yaml
@@ -30,6 +30,9 @@ from racket_impact_ros.bag.storage import BagError, StorageFile, open_mcap, open
 from racket_impact_ros.bag.typestore import build_typestore
 from racket_impact_ros.bag.unstamped import Restamper
 from racket_impact_ros.streams import SENSOR_TOPICS, SENSORS, TRUTH_TOPIC, SensorStream
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
 
 __all__ = ['BagError', 'TopicInfo', 'BagSource', 'open_bag', 'read_segments', 'SEGMENT_PREFIX']
 
@@ -137,6 +140,7 @@ class BagSource:
 
     @property
     def start_ns(self) -> Optional[int]:
+        """Start time stated by the metadata (ns since the epoch; None when unknown)."""
         try:
             v = int(self.metadata['starting_time']['nanoseconds_since_epoch'])
         except (KeyError, TypeError, ValueError):
@@ -145,12 +149,14 @@ class BagSource:
 
     @property
     def duration_ns(self) -> Optional[int]:
+        """Duration stated by the metadata (ns; None when unknown)."""
         try:
             return int(self.metadata['duration']['nanoseconds'])
         except (KeyError, TypeError, ValueError):
             return None
 
     def close(self) -> None:
+        """Close the storage files and remove the temporary copies (decompressed or recovered files)."""
         for s in self._storages:
             s.close()
         for tmp in self._tmpdirs:
@@ -232,7 +238,7 @@ class BagSource:
         return {n: t.read for n, t in self.topics.items() if t.read is not None}
 
     # ---- typed access
-    def typestore(self):
+    def typestore(self) -> Typestore:
         """Type store with the bag's own message definitions, Jazzy for the rest."""
         if self._store is None:
             self._store = build_typestore(self._storages, self.warnings)
@@ -464,7 +470,8 @@ def _check_stored(topics: Dict[str, TopicInfo], storages: List[StorageFile], war
             warnings.append(f'{name}: storage holds {t.stored} messages, metadata states {t.count}')
 
 
-def open_bag(path, *, strict: bool = False, recover: bool = False, allow_empty: bool = False) -> BagSource:
+def open_bag(path: Union[str, Path], *, strict: bool = False, recover: bool = False,
+             allow_empty: bool = False) -> BagSource:
     """Open a rosbag2 bag directory (sqlite3 or mcap, one or several files).
 
     A bag whose storage holds no message is refused (BagError) unless
@@ -541,7 +548,7 @@ def _merge_topics(topics: Dict[str, TopicInfo], more: Mapping[str, TopicInfo]) -
             cur.stored = (cur.stored or 0) + (t.stored or 0)
 
 
-def read_segments(directory, *, strict: bool = False, allow_empty: bool = True) -> BagSource:
+def read_segments(directory: Union[str, Path], *, strict: bool = False, allow_empty: bool = True) -> BagSource:
     """Merge the segments ``segment_NNNN`` of a SegmentedRecorder directory.
 
     Closed segments (with metadata.yaml) are read normally; a segment without

@@ -9,9 +9,14 @@ import sqlite3
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, Iterable, Iterator, List, Optional, Tuple, Union
 
 from racket_impact_ros.bag.encodings import normalize_typename
+
+if TYPE_CHECKING:
+    from rosbags.interfaces import Connection
+    from rosbags.rosbag2.storage_mcap import McapReader
+    from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
@@ -33,13 +38,17 @@ class StorageConnection:
 class StorageFile:
     """One storage file, opened through rosbags' storage readers (or scanned)."""
 
-    def __init__(self, label: str, reader, conns: List[StorageConnection], scanned: Optional[list] = None):
+    def __init__(self, label: str, reader: Optional[Union[Sqlite3Reader, McapReader]], conns: List[StorageConnection],
+                 scanned: Optional[List[Tuple[int, int, bytes]]] = None):
         self.label = label
         self.reader = reader
         self.conns = conns
         self._scanned = scanned      # [(ts, conn_id, raw)] for tolerant scans
 
-    def messages(self, topics: Optional[set], start: Optional[int], stop: Optional[int]):
+    def messages(self, topics: Optional[set], start: Optional[int],
+                 stop: Optional[int]) -> Iterator[Tuple[int, StorageConnection, bytes]]:
+        """Yield (receive time ns, connection, raw CDR bytes) of the connections on ``topics`` (None: all),
+        receive time in [start, stop) ns (None: unbounded), in the storage's order."""
         conns = [c for c in self.conns if topics is None or c.topic in topics]
         if not conns:
             return
@@ -61,6 +70,7 @@ class StorageFile:
         return int(n or 0)
 
     def close(self) -> None:
+        """Close the storage reader (errors while closing are ignored); closing twice is harmless."""
         if self.reader is not None:
             try:
                 self.reader.close()
@@ -69,7 +79,9 @@ class StorageFile:
             self.reader = None
 
 
-def wrap_connections(native_conns) -> List[StorageConnection]:
+def wrap_connections(native_conns: Iterable[Connection]) -> List[StorageConnection]:
+    """StorageConnections of rosbags' connections (type names normalised, definition format 'msg', 'idl'
+    or '')."""
     from rosbags.interfaces import MessageDefinitionFormat as F
     out = []
     for c in native_conns:
@@ -98,6 +110,8 @@ def recover_sqlite_copy(db: Path, tmpdir: Path) -> Path:
 
 
 def open_sqlite(path: Path, tmpdirs: list, warnings: List[str]) -> StorageFile:
+    """Open a db3 file; one with a pending WAL or hot journal is read from a recovered copy in a new
+    temporary directory (appended to ``tmpdirs``, noted in ``warnings``)."""
     from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
     pending = [s for s in ('-wal', '-journal')
                if path.with_name(path.name + s).exists() and path.with_name(path.name + s).stat().st_size > 0]
@@ -124,6 +138,8 @@ def open_sqlite(path: Path, tmpdirs: list, warnings: List[str]) -> StorageFile:
 
 
 def open_mcap(path: Path, recover: bool, warnings: List[str]) -> StorageFile:
+    """Open an mcap file; with ``recover`` one rosbags cannot open is scanned up to its broken tail
+    (noted in ``warnings``), without it that is a BagError."""
     from rosbags.rosbag2.storage_mcap import McapReader
     if path.stat().st_size == 0:
         raise BagError(f'{path}: storage file is empty (truncated bag)')

@@ -3,13 +3,16 @@ the bag's embedded ones where those parse completely (service event topics inclu
 Used by ``racket_impact_ros.bag.reader``."""
 from __future__ import annotations
 
-from typing import Dict, List, Sequence
+from typing import TYPE_CHECKING, Callable, Dict, List, Sequence
 
 from racket_impact_ros.bag.encodings import jazzy_typestore, normalize_typename
 from racket_impact_ros.bag.storage import StorageFile
 
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
 
-def service_event_types(text: str, event_type: str, parse) -> dict:
+
+def service_event_types(text: str, event_type: str, parse: Callable[[str, str], dict]) -> dict:
     """Types of a service event topic (``pkg/srv/Name_Event``) whose embedded
     definition is the .srv text (request ``---`` response), as the rosbag2
     recorder stores it: Name_Request, Name_Response and the Event wrapper
@@ -38,7 +41,7 @@ def service_event_types(text: str, event_type: str, parse) -> dict:
     return {fix(k): fix(v) for k, v in typs.items()}
 
 
-def build_typestore(storages: Sequence[StorageFile], warnings: List[str]):
+def build_typestore(storages: Sequence[StorageFile], warnings: List[str]) -> Typestore:
     """Jazzy-based type store where the bag's embedded definitions win when they
     parse completely; broken embedded definitions are reported and skipped."""
     from rosbags.typesys import Stores, get_typestore, get_types_from_idl, get_types_from_msg

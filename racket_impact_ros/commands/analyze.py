@@ -1,6 +1,7 @@
 """``racket-impact analyze BAG... --out DIR``: offline analysis, no DDS."""
 from __future__ import annotations
 
+import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -11,7 +12,7 @@ from racket_impact_ros.commands.common import add_map_argument, add_preset_argum
 from racket_impact_ros.report import impact_line
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``analyze`` sub-command."""
     parser = subparsers.add_parser('analyze', help='analyse recorded bags offline with the live pipeline')
     parser.add_argument('bags', nargs='+', help='rosbag2 directories (sqlite3 or mcap)')
@@ -37,7 +38,7 @@ def _progress(done: int, total: int) -> None:
     print(f'\r[{"#" * filled}{"." * (width - filled)}] {done}/{total} bags', end='', file=sys.stderr, flush=True)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Analyse every bag; print per-impact lines and a summary per bag."""
     presets = presets_from(args)
     mapping = mapping_from(args)

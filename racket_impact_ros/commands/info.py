@@ -16,7 +16,7 @@ from racket_impact_ros.bag.reader import BagError, open_bag
 from racket_impact_ros.commands.common import add_map_argument, mapping_from
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``info`` sub-command."""
     p = subparsers.add_parser('info', help='summarise a rosbag2 bag (topics, counts, rates, strokes)',
                               description=__doc__.splitlines()[0])
@@ -111,4 +111,5 @@ class _Lines:
         self.parts = []
 
     def write(self, text: str) -> None:
+        """Keep ``text`` for the output printed at the end."""
         self.parts.append(text)

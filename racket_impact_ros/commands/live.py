@@ -5,6 +5,7 @@ report nodes against a lab's real sensor topics.
 """
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from racket_impact_ros.session_runner import SessionSpec, run_session
 from racket_impact_ros.streams import SENSORS
 
 
-def add_session_arguments(parser) -> None:
+def add_session_arguments(parser: argparse.ArgumentParser) -> None:
     """Options shared by live and replay."""
     parser.add_argument('--out', default=None, help='session folder (default sessions/<date-time>)')
     parser.add_argument('--record', default=None, metavar='DIR', help='record inputs and derived topics here')
@@ -26,7 +27,7 @@ def add_session_arguments(parser) -> None:
     add_preset_arguments(parser)
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``live`` sub-command."""
     parser = subparsers.add_parser('live', help='run a live session (simulated sensors unless --source topics)')
     group = parser.add_mutually_exclusive_group()
@@ -43,7 +44,7 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def common_spec(args, source: str) -> SessionSpec:
+def common_spec(args: argparse.Namespace, source: str) -> SessionSpec:
     """Session folder, recording and preset parameters shared by live and replay."""
     if args.config:
         read_parameter_yaml(args.config)  # validated here: one clear line on a bad file
@@ -57,7 +58,7 @@ def common_spec(args, source: str) -> SessionSpec:
                        stream_params=dict(shared), params_file=args.config, quiet=args.quiet)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Start the session and wait for it to finish."""
     spec = common_spec(args, args.source)
     if args.source == 'topics':

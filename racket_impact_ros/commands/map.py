@@ -16,6 +16,7 @@ from typing import Dict, List
 import numpy as np
 
 from racket_impact_ros.commands._model_args import add_preset_arguments, build_predictor, parse_number
+from racket_impact_ros.model.predictor import Predictor
 
 QUANTITIES = (
     ('rebound_power_coefficient_e', 'rebound power coefficient e (free)', '1', 1.0, 'map_rebound_power_e.png'),
@@ -38,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def face_map(predictor, ball_speed_mps: float, torque_nm: float, n_points: int) -> Dict[str, List[float]]:
+def face_map(predictor: Predictor, ball_speed_mps: float, torque_nm: float, n_points: int) -> Dict[str, List[float]]:
     """Quantities along the long axis of the face for one racket."""
     r = predictor.racket
     locations = np.linspace(r.face_centre_from_grip_end_m - r.face_half_length_m,

@@ -1,6 +1,7 @@
 """``racket-impact replay BAG``: a recorded bag through the three nodes."""
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -11,7 +12,7 @@ from racket_impact_ros.errors import UserError
 from racket_impact_ros.session_runner import run_session
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``replay`` sub-command."""
     parser = subparsers.add_parser('replay', help='replay a bag through accel_stream, impact_predictor, shock_report')
     parser.add_argument('bag', help='rosbag2 directory')
@@ -23,7 +24,7 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Check the bag, then run the session with the bag as source."""
     if not (args.rate == 0.0 or 0.1 <= args.rate <= 100.0):
         raise UserError(f'--rate must be 0 (as fast as possible) or in [0.1, 100], got {args.rate}')

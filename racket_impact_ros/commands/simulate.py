@@ -1,6 +1,7 @@
 """``racket-impact simulate``: a simulated session straight into a bag (no DDS)."""
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
@@ -9,7 +10,7 @@ from racket_impact_ros.commands.common import add_preset_arguments
 from racket_impact_ros.streams import SENSORS
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``simulate`` sub-command."""
     parser = subparsers.add_parser('simulate', help='write a simulated session (streams + truth) to a bag')
     parser.add_argument('--strokes', type=int, default=None, help='number of strokes (default: the preset\'s)')
@@ -40,7 +41,7 @@ def reproducible_metadata(metadata: dict) -> dict:
     return clean
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Simulate and write; prints what was written."""
     from racket_impact_ros.bag.writer import write_session_bag
     from racket_impact_ros.sim.session import SessionPlan, simulate_session

@@ -16,7 +16,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -138,7 +138,7 @@ class Prediction:
             out['waveforms_mps2'] = {k: v.tolist() for k, v in self.waveforms.items()}
         return out
 
-    def value(self, key: str):
+    def value(self, key: str) -> Any:
         """One scalar by its ``to_dict`` key (e.g. 'peak_force_N'), without building the dict."""
         return getattr(self, RECORD_KEY_FIELDS.get(key, key))
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Dict, Optional, Tuple
 
 
-def quantity(unit: str, lo: float, hi: float, default=None, **extra):
+def quantity(unit: str, lo: float, hi: float, default: Optional[float] = None, **extra: Any) -> Any:
     """Dataclass field with unit and inclusive range [lo, hi] in its metadata."""
     meta = {'unit': unit, 'range': (lo, hi), **extra}
     if default is None:
@@ -20,13 +20,14 @@ def quantity(unit: str, lo: float, hi: float, default=None, **extra):
     return field(default=default, metadata=meta)
 
 
-def vector(unit: str, lo: float, hi: float, default=None, min_len: int = 0):
+def vector(unit: str, lo: float, hi: float, default: Optional[Tuple[float, ...]] = None,
+           min_len: int = 0) -> Any:
     """Tuple-of-floats field; every element must lie in [lo, hi]."""
     meta = {'unit': unit, 'range': (lo, hi), 'min_len': min_len}
     return field(default=default, metadata=meta)
 
 
-def choice(options: Tuple[str, ...], default=None):
+def choice(options: Tuple[str, ...], default: Optional[str] = None) -> Any:
     """String field restricted to ``options``."""
     meta = {'choices': options}
     if default is None:

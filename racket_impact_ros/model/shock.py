@@ -28,10 +28,15 @@ elbow_model 'chain' drives the same chain with that wrist motion.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Optional, Tuple
+
 import numpy as np
 
 from racket_impact_ros.model.contact import half_sine, half_sine_spectrum
 from racket_impact_ros.model.exponentials import causal_exp_outer
+
+if TYPE_CHECKING:
+    from racket_impact_ros.model.tissue import TissueSDOF
 
 
 def modal_acceleration(t_s: np.ndarray, peak_force_n: float, contact_time_s: float,
@@ -97,7 +102,7 @@ def shock_peak_force_eq28(relative_speed_mps: float, cor_e_r: float, ball_mass_k
 
 def shock_exponentials(peak_force_n: float, contact_time_s: float, rigid_accel_per_force: float,
                        omega_rad_s: np.ndarray, damping_ratio: np.ndarray, gain: np.ndarray,
-                       onset: str = 'duhamel'):
+                       onset: str = 'duhamel') -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One sensor's Eq 29 + 30 acceleration as sums of causal complex exponentials.
 
     Returns (c_first, c_second, q): the acceleration (m/s^2) is
@@ -135,7 +140,7 @@ def shock_exponentials(peak_force_n: float, contact_time_s: float, rigid_accel_p
 
 def tissue_filtered_acceleration(t_s: np.ndarray, peak_force_n: float, contact_time_s: float,
                                  rigid_accel_per_force: float, omega_rad_s: np.ndarray,
-                                 damping_ratio: np.ndarray, gain: np.ndarray, tissue,
+                                 damping_ratio: np.ndarray, gain: np.ndarray, tissue: Optional[TissueSDOF],
                                  onset: str = 'duhamel') -> np.ndarray:
     """Eq 29 + 30 at one point passed through a base-excited SDOF ``tissue`` (m/s^2), closed form.
 

@@ -68,20 +68,23 @@ Units: Hz, rad/s, s, m/s^2. No ROS imports.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import List, Sequence, Tuple, Union
 
 import numpy as np
 
 from racket_impact_ros.model.exponentials import causal_exp_outer
 
 
-def sdof_transmissibility(frequency_hz, natural_frequency_hz: float, damping_ratio: float) -> np.ndarray:
+def sdof_transmissibility(frequency_hz: Union[float, np.ndarray], natural_frequency_hz: float,
+                          damping_ratio: float) -> np.ndarray:
     """Complex H(i 2 pi f) of the base-excited SDOF (absolute acceleration / base acceleration)."""
     s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
     wn = 2.0 * np.pi * natural_frequency_hz
     return (2.0 * damping_ratio * wn * s + wn ** 2) / (s ** 2 + 2.0 * damping_ratio * wn * s + wn ** 2)
 
 
-def sdof_transmissibility_magnitude(frequency_hz, natural_frequency_hz: float, damping_ratio: float) -> np.ndarray:
+def sdof_transmissibility_magnitude(frequency_hz: Union[float, np.ndarray], natural_frequency_hz: float,
+                                    damping_ratio: float) -> np.ndarray:
     """Analytic |T(f)| = sqrt((1 + (2 zeta r)^2) / ((1 - r^2)^2 + (2 zeta r)^2)), r = f / f_n."""
     r = np.asarray(frequency_hz, dtype=float) / natural_frequency_hz
     two_zr = 2.0 * damping_ratio * r
@@ -103,6 +106,7 @@ class TissueSDOF:
 
     @property
     def omega_rad_s(self) -> float:
+        """Natural angular frequency wn = 2 pi f_n (rad/s)."""
         return 2.0 * np.pi * self.natural_frequency_hz
 
     @property
@@ -117,16 +121,16 @@ class TissueSDOF:
         s = np.asarray(s, dtype=complex)
         return (2.0 * z * wn * s + wn ** 2) / (s * s + 2.0 * z * wn * s + wn ** 2)
 
-    def transmissibility(self, frequency_hz) -> np.ndarray:
+    def transmissibility(self, frequency_hz: Union[float, np.ndarray]) -> np.ndarray:
         """Complex H(i 2 pi f)."""
         return sdof_transmissibility(frequency_hz, self.natural_frequency_hz, self.damping_ratio)
 
-    def stiffness_damping(self, mass_kg: float):
+    def stiffness_damping(self, mass_kg: float) -> Tuple[float, float]:
         """(k in N/m, c in N s/m) for a driven mass ``mass_kg``: k = m wn^2, c = 2 zeta m wn."""
         wn = self.omega_rad_s
         return mass_kg * wn ** 2, 2.0 * self.damping_ratio * mass_kg * wn
 
-    def filter_exponentials(self, coeffs: np.ndarray, exponents: np.ndarray):
+    def filter_exponentials(self, coeffs: np.ndarray, exponents: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Map input terms c_j e^{q_j tau} u(tau) to output terms (coefficients, exponents).
 
         The input is x(tau) = Re sum_j c_j e^{q_j tau} for tau >= 0 (zero before).
@@ -152,7 +156,8 @@ class TissueSDOF:
         return np.concatenate([d_q, [d_p, d_pc]]), np.concatenate([q, [p, pc]])
 
 
-def fold_conjugates(coeff_sets, exponents: np.ndarray):
+def fold_conjugates(coeff_sets: Sequence[np.ndarray],
+                    exponents: np.ndarray) -> Tuple[List[np.ndarray], np.ndarray]:
     """Rewrite Re sum d_i e^{Q_i t} using only exponents with Im Q >= 0.
 
     Re(d e^{conj(q) t}) = Re(conj(d) e^{q t}), so a term with Im Q < 0 becomes

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Dict, Optional
+from typing import Dict, List, Optional
 
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -161,7 +161,7 @@ class AccelStream(Node):
         self.message_source.close()
 
 
-def main(args=None) -> int:
+def main(args: Optional[List[str]] = None) -> int:
     """Entry point of ``accel_stream`` (its writers get the Fast DDS profile of
     ``racket_impact_ros.nodes.dds_profile`` unless one is set)."""
     use_stream_writer_profile(os.environ)

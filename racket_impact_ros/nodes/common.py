@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import signal
 import sys
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, List, Optional, Sequence
 
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -32,6 +32,7 @@ class ParameterChoices:
         node.add_on_set_parameters_callback(self._check)
 
     def add(self, name: str, choices: Sequence[str]) -> None:
+        """Allow only ``choices`` for string parameter ``name`` from now on."""
         self._choices[name] = tuple(choices)
 
     def _check(self, params) -> SetParametersResult:
@@ -115,7 +116,7 @@ def record_qos(depth: int = RECORD_DEPTH) -> QoSProfile:
     return qos_from(True, depth, transient_local=True)
 
 
-def run_node(factory: Callable[[], Node], args=None, use_events_executor: bool = True) -> int:
+def run_node(factory: Callable[[], Node], args: Optional[List[str]] = None, use_events_executor: bool = True) -> int:
     """Create, spin and tear down one node the way ros2/demos (jazzy) does.
 
     SIGINT and SIGTERM end the spin loop between callbacks (never in the

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from typing import Dict, Optional
+from typing import Dict, List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -323,7 +323,7 @@ def _scheduling_text(pid: Optional[int]) -> str:
         return ''
 
 
-def main(args=None) -> int:
+def main(args: Optional[List[str]] = None) -> int:
     """Entry point of ``impact_predictor``.
 
     The interpreter's thread switch interval is lowered to ``SWITCH_INTERVAL_S``: the worker

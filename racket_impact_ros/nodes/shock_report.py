@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Dict, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
@@ -195,7 +195,7 @@ class ShockReport(Node):
             self.recorder.close()
 
 
-def main(args=None) -> int:
+def main(args: Optional[List[str]] = None) -> int:
     """Entry point of ``shock_report``."""
     return run_node(ShockReport, args)
 

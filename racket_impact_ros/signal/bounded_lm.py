@@ -4,18 +4,20 @@ unconstrained directions. No ROS imports."""
 from __future__ import annotations
 
 import math
+from typing import Tuple
 
 import numpy as np
 
 
 class LMResult:
-    def __init__(self, x, success, status, nfev, cost):
+    def __init__(self, x: np.ndarray, success: bool, status: int, nfev: int, cost: float) -> None:
         self.x, self.success, self.status, self.nfev, self.cost = x, success, status, nfev, cost
 
 
-def invert_info(info: np.ndarray, rcond: float = 1e-10):
+def invert_info(info: np.ndarray, rcond: float = 1e-10) -> Tuple[np.ndarray, bool, float]:
     """Covariance from an information matrix, scaled to unit diagonal first;
-    directions with vanishing information get infinite variance."""
+    directions with vanishing information get infinite variance. Returns (covariance,
+    singular, condition number of the scaled matrix)."""
     d = np.sqrt(np.clip(np.diag(info), 0.0, None))
     if np.any(d <= 0) or not np.all(np.isfinite(info)):
         cov = np.full(info.shape, np.inf)

@@ -55,11 +55,14 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import NamedTuple, Sequence, Tuple
+from typing import TYPE_CHECKING, NamedTuple, Sequence, Tuple
 
 import numpy as np
 from scipy import fft as sfft
 from scipy import signal as ssig
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     'WH_F1_HZ', 'WH_F2_HZ', 'WH_F3_HZ', 'WH_F4_HZ', 'WH_Q1', 'WH_Q2', 'WH_Q4',
@@ -91,7 +94,7 @@ _LN10 = math.log(10.0)
 # --------------------------------------------------------------------------
 # W_h
 # --------------------------------------------------------------------------
-def wh_response(f_hz) -> np.ndarray:
+def wh_response(f_hz: ArrayLike) -> np.ndarray:
     """Complex analog W_h transfer function at frequencies ``f_hz`` (Hz).
 
     Hermitian: ``wh_response(-f) == conj(wh_response(f))``; 0 at DC.
@@ -138,7 +141,7 @@ def _nfft(n: int, fs: float, pad_s: float) -> int:
     return sfft.next_fast_len(n + int(math.ceil(pad_s * fs)), real=True)
 
 
-def wh_filter(x, fs: float, pad_s: float = WH_PAD_S) -> np.ndarray:
+def wh_filter(x: ArrayLike, fs: float, pad_s: float = WH_PAD_S) -> np.ndarray:
     """W_h-weighted acceleration (m/s^2), same shape as ``x`` (last axis = time).
 
     The causal response with zero filter state before the first sample:
@@ -205,7 +208,7 @@ class WhMetrics(NamedTuple):
     duration_s: float
 
 
-def wh_metrics(x, fs: float, start_index: int = 0,
+def wh_metrics(x: ArrayLike, fs: float, start_index: int = 0,
                pad_s: float = WH_PAD_S) -> WhMetrics:
     """Weight the whole of ``x`` (samples before ``start_index`` act as the
     filter's lead-in) and give the W_h figures over ``x[..., start_index:]``."""
@@ -226,7 +229,7 @@ def wh_metrics(x, fs: float, start_index: int = 0,
                      crest_factor=crest, duration_s=n / float(fs))
 
 
-def wh_weighted_rms(x, fs: float, start_index: int = 0,
+def wh_weighted_rms(x: ArrayLike, fs: float, start_index: int = 0,
                     pad_s: float = WH_PAD_S) -> np.ndarray:
     """W_h-weighted RMS (m/s^2) over ``x[..., start_index:]``; the samples
     before ``start_index`` only settle the filter."""
@@ -236,7 +239,7 @@ def wh_weighted_rms(x, fs: float, start_index: int = 0,
 # --------------------------------------------------------------------------
 # Band energy
 # --------------------------------------------------------------------------
-def band_energy(x, fs: float,
+def band_energy(x: ArrayLike, fs: float,
                 bands: Sequence[Tuple[float, float]] = DEFAULT_BANDS_HZ
                 ) -> np.ndarray:
     """Energy integral a^2 dt ((m/s^2)^2 s = m^2/s^3) per band, by Parseval.
@@ -282,7 +285,7 @@ def _window(name: str, n: int) -> np.ndarray:
 # --------------------------------------------------------------------------
 # Dominant frequency
 # --------------------------------------------------------------------------
-def dominant_frequency(x, fs: float, fmin: float = 5.0,
+def dominant_frequency(x: ArrayLike, fs: float, fmin: float = 5.0,
                        fmax: float | None = None, pad_factor: int = 4,
                        window: str = 'hann') -> np.ndarray:
     """Frequency (Hz) of the largest spectral peak within [fmin, fmax].
@@ -411,11 +414,11 @@ def _robust_line(t: np.ndarray, y: np.ndarray, iterations: int):
     return slope, icpt
 
 
-def decay_time(x, fs: float, start_index: int = 0, drop_db: float = 20.0,
-               fit_range_db: float = 40.0, noise_rms=0.0,
+def decay_time(x: ArrayLike, fs: float, start_index: int = 0, drop_db: float = 20.0,
+               fit_range_db: float = 40.0, noise_rms: ArrayLike = 0.0,
                band_octaves: float | None = 2.0, settle_periods: float = 1.0,
                trim_periods: float = 2.0, iterations: int = 3,
-               frequency_hz=None) -> DecayFit:
+               frequency_hz: ArrayLike | None = None) -> DecayFit:
     """Decay of the residual vibration ``x[..., start_index:]``.
 
     ``x`` is the whole waveform (quiet lead-in, impact, residual) with its

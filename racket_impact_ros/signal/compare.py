@@ -68,12 +68,15 @@ band_energy_{p,m}_m2ps3    [integral a^2 dt per band] over the post-onset window
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy import fft as sfft
 
 from . import comfort
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ['compare_waveforms', 'compare_impact', 'comparison_keys', 'SCHEMA', 'VERSION',
            'DEFAULT_CONTACT_S', 'fractional_shift', 'xcorr_lag']
@@ -132,7 +135,7 @@ def _clean(x, name: str, max_nan_fraction: float):
     return a, frac, None
 
 
-def xcorr_lag(p: np.ndarray, m: np.ndarray, max_lag: int):
+def xcorr_lag(p: np.ndarray, m: np.ndarray, max_lag: int) -> Tuple[float, float, bool]:
     """Lag (samples, float) in [-max_lag, max_lag] maximising
     r[k] = sum_n m[n] p[n + k], parabolically refined; also r at the lag
     normalised by sqrt(sum p^2 sum m^2) and whether it sits at a bound.
@@ -157,7 +160,7 @@ def xcorr_lag(p: np.ndarray, m: np.ndarray, max_lag: int):
     return (k - max_lag) + delta, float(coef), bool(at_bound)
 
 
-def fractional_shift(p: np.ndarray, lag: float):
+def fractional_shift(p: np.ndarray, lag: float) -> Tuple[np.ndarray, np.ndarray]:
     """q[n] = p(n + lag) by 4-point (cubic) Lagrange interpolation.
 
     Returns (q, valid) where ``valid`` is the boolean mask of samples whose
@@ -320,7 +323,8 @@ def _finish(pr: _Prepared, fig: Dict[str, list], row0: int, fs: float) -> Dict[s
     return rec
 
 
-def compare_waveforms(predicted, measured, fs: float, pre_trigger_s: float,
+def compare_waveforms(predicted: Optional[ArrayLike], measured: Optional[ArrayLike],
+                      fs: float, pre_trigger_s: float,
                       max_lag_s: float = 0.002,
                       contact_s: float = DEFAULT_CONTACT_S,
                       bands: Sequence[Tuple[float, float]] = comfort.DEFAULT_BANDS_HZ,

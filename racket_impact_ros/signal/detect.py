@@ -257,6 +257,7 @@ class SensorWindow:
 
     @property
     def valid(self) -> np.ndarray:
+        """(N,) bool: True where all three axes of ``accel`` are finite."""
         return np.isfinite(self.accel).all(axis=1)
 
     def __len__(self) -> int:
@@ -436,6 +437,9 @@ class ImpactDetector:
         return out
 
     def stats(self, now_ns: Optional[int] = None) -> dict:
+        """Diagnostics as a plain dict: per-sensor buffer stats, impact and processing counters, and
+        the detector clock ``clock_ns`` (ns: ``now_ns`` if given, but not before the newest committed
+        stamp; otherwise the stream or watermark clock)."""
         clock = self._now(now_ns)
         return {
             'sensors': {s: b.stats(clock).as_dict() for s, b in self.buffers.items()},

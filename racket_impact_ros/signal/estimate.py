@@ -86,6 +86,8 @@ class Estimate:
 
 
 def nan_estimate(method: str, flags: Sequence[str], sensors: Sequence[str], elapsed: float) -> Estimate:
+    """An unconverged Estimate with every number NaN (``flags`` de-duplicated, order kept), a NaN
+    residual per sensor in ``sensors`` and ``elapsed`` (s) as its ``elapsed_s``."""
     return Estimate(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
                     {s: math.nan for s in sensors}, np.full((3, 3), np.nan), False, 0, method,
                     tuple(dict.fromkeys(flags)), {}, (), (), math.nan, {}, elapsed, {})

@@ -86,6 +86,7 @@ class BufferStats:
     stale: bool
 
     def as_dict(self) -> dict:
+        """These fields as a plain dict (field name to value, same units)."""
         return asdict(self)
 
 
@@ -266,6 +267,7 @@ class SensorBuffer:
 
     @property
     def pending(self) -> int:
+        """Number of samples staged but not yet committed."""
         return self._stage_n
 
     def commit(self, final: bool = False) -> Committed:
@@ -460,15 +462,18 @@ class SensorBuffer:
     # ------------------------------------------------------------------ queries
     @property
     def last_ns(self) -> Optional[int]:
+        """Stamp (ns) of the newest committed sample, None before the first commit."""
         return self._last_ns
 
     @property
     def first_ns(self) -> Optional[int]:
+        """Stamp (ns) of the oldest sample still held in the ring, None when it is empty."""
         t, _, _ = self.valid()
         return int(t[0]) if t.shape[0] else None
 
     @property
     def period_ns(self) -> Optional[float]:
+        """Nominal sample period (ns), frozen once learned; None while still unknown."""
         return self._period_ns
 
     def window(self, t0_ns: int, t1_ns: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -483,6 +488,8 @@ class SensorBuffer:
         return any(lo <= t1_ns and hi >= t0_ns for lo, hi in self._ooo_spans)
 
     def estimated_rate_hz(self, last_n: int = 512) -> Optional[float]:
+        """Sample rate (Hz) from the median interval of the last ``last_n`` held samples; the nominal
+        rate (or None) when fewer than 3 samples or no positive interval."""
         t, _, _ = self.valid()
         t = t[-last_n:]
         if t.shape[0] < 3:
@@ -494,6 +501,8 @@ class SensorBuffer:
         return float(1e9 / np.median(dts))
 
     def is_stale(self, now_ns: Optional[int]) -> bool:
+        """Whether the newest committed sample is more than ``stale_after_s`` older than ``now_ns``
+        (ns); True before the first commit, False without a clock (``now_ns`` None)."""
         if self._last_ns is None:
             return True
         if now_ns is None:
@@ -501,6 +510,7 @@ class SensorBuffer:
         return now_ns - self._last_ns > self.stale_after_ns
 
     def stats(self, now_ns: Optional[int] = None) -> BufferStats:
+        """Input diagnostics of this sensor; ``age_s`` (s) is measured against ``now_ns`` (ns)."""
         last = self._last_ns
         return BufferStats(
             sensor=self.sensor, blocks=self.blocks, samples_received=self.samples_received,

@@ -53,7 +53,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -99,6 +99,7 @@ class RollCorrection:
     rejected: str = ''
 
     def to_dict(self) -> Dict[str, object]:
+        """The fields as a plain (JSON-ready) dict, same units; ``window_s`` (s) as a list."""
         return {'roll_rate_radps': self.roll_rate_radps, 'lateral_offset_m': self.lateral_offset_m,
                 'roll_energy_j': self.roll_energy_j, 'compliance_per_kg': self.compliance_per_kg,
                 'speed_factor': self.speed_factor, 'hand_share': self.hand_share,
@@ -197,7 +198,7 @@ def _cosine_fits(t: np.ndarray, w: np.ndarray, rates: np.ndarray):
     return a, b, np.where(ok, np.einsum('ij,ij->i', resid, resid), np.inf)
 
 
-def held_roll_fit(t_s: np.ndarray, omega_radps: np.ndarray, contact_time_s: float):
+def held_roll_fit(t_s: np.ndarray, omega_radps: np.ndarray, contact_time_s: float) -> Tuple[float, float, float]:
     """(A, B, Omega) of omega(t) = A + B cos(Omega t) fitted by least squares to the roll rate
     after the contact (t_s: s from the middle of the contact): Omega (rad/s) on a grid up to
     where the contact's half-sine stops exciting the hand (Omega T < pi), zoomed in

@@ -51,6 +51,7 @@ def jsonable(obj: Any) -> Any:
 
 
 def package_version() -> str:
+    """Installed version of ``racket-impact-ros``, or ``'unknown'`` when not installed (source tree)."""
     try:
         from importlib.metadata import version
         return version('racket-impact-ros')

@@ -36,6 +36,7 @@ coefficients and their location derivatives.
 from __future__ import annotations
 
 import math
+from typing import Tuple
 
 import numpy as np
 from numba import njit
@@ -218,8 +219,12 @@ SMALL_GRADIENT, SMALL_DECREASE, SMALL_STEP, ITERATION_LIMIT, NO_DECREASE = 1, 2,
 
 
 @njit(cache=True, nogil=True)
-def weighted_residuals(phi, base, free, gathers, cds, splits, ts, qs, ys, wts, u_nodes, lag_den, x0, dx,
-                       n_cells, t0, inv_dt, nt, fit_modal_shift, pidx, pmean, psig, pjac):
+def weighted_residuals(phi: np.ndarray, base: np.ndarray, free: np.ndarray, gathers: Tuple[np.ndarray, ...],
+                       cds: Tuple[np.ndarray, ...], splits: np.ndarray, ts: Tuple[np.ndarray, ...],
+                       qs: Tuple[np.ndarray, ...], ys: Tuple[np.ndarray, ...], wts: np.ndarray, u_nodes: np.ndarray,
+                       lag_den: np.ndarray, x0: float, dx: float, n_cells: int, t0: float, inv_dt: float, nt: int,
+                       fit_modal_shift: bool, pidx: np.ndarray, pmean: np.ndarray, psig: np.ndarray,
+                       pjac: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Weighted residuals (data rows (y - model) w per sensor, then one row per nuisance prior,
     (theta_k - mean_k) / sigma_k) and their Jacobian over the free parameters, at the free
     parameters ``phi``; also the full parameter vector."""
@@ -265,8 +270,13 @@ def _damped_step(Aa, ga, dA, lam):
 
 
 @njit(cache=True, nogil=True)
-def bounded_lm(x_start, lb, ub, scale, xtol, ftol, max_iter, atol, base, free, gathers, cds, splits, ts, qs, ys,
-               wts, u_nodes, lag_den, x0, dx, n_cells, t0, inv_dt, nt, fit_modal_shift, pidx, pmean, psig, pjac):
+def bounded_lm(x_start: np.ndarray, lb: np.ndarray, ub: np.ndarray, scale: np.ndarray, xtol: float, ftol: float,
+               max_iter: int, atol: float, base: np.ndarray, free: np.ndarray, gathers: Tuple[np.ndarray, ...],
+               cds: Tuple[np.ndarray, ...], splits: np.ndarray, ts: Tuple[np.ndarray, ...],
+               qs: Tuple[np.ndarray, ...], ys: Tuple[np.ndarray, ...], wts: np.ndarray, u_nodes: np.ndarray,
+               lag_den: np.ndarray, x0: float, dx: float, n_cells: int, t0: float, inv_dt: float, nt: int,
+               fit_modal_shift: bool, pidx: np.ndarray, pmean: np.ndarray, psig: np.ndarray,
+               pjac: np.ndarray) -> Tuple[np.ndarray, int, int, float]:
     """Levenberg-Marquardt on scaled variables with the steps clipped to the box [lb, ub] of
     the free parameters, minimising r.r of ``weighted_residuals``. Variables held on a bound
     by the gradient stay out of the step. Converged (SMALL_DECREASE) when an accepted step

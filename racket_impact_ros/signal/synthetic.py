@@ -152,6 +152,8 @@ def random_impacts(rng: np.random.Generator, duration_s: float, spacing_s: Tuple
 
 def default_sensors(grip_hz: float = 20_000.0, wrist_hz: float = 20_000.0, elbow_hz: float = 20_000.0,
                     noise: float = 1.0) -> Dict[str, SensorSpec]:
+    """Grip, wrist and elbow sensors at the given rates (Hz) with white noise of std ``noise`` (m/s^2);
+    wrist and elbow responses weaker, more damped, delayed and drifting relative to the grip."""
     return {
         'grip': SensorSpec(rate_hz=grip_hz, noise_mps2=noise),
         'wrist': SensorSpec(rate_hz=wrist_hz, noise_mps2=noise, gain=0.3, damping_factor=3.0, delay_s=0.0005,

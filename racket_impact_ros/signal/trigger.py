@@ -295,6 +295,7 @@ class BandEnergyTrigger:
         self.open = keep
 
     def close_scores(self) -> None:
+        """End of stream: mark every open candidate's score final and close all score windows."""
         for cand, _ in self.open:
             cand['score_done'] = True
         self.open = []

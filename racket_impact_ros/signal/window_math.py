@@ -4,14 +4,14 @@ disk), the zero-phase low-pass. No ROS imports."""
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Dict, List, Tuple
+from typing import Any, Callable, Dict, List, Tuple, Union
 
 import numpy as np
 import scipy.signal as sps
 from numba import njit
 
 
-def cumtrapz(a: np.ndarray, dt) -> np.ndarray:
+def cumtrapz(a: np.ndarray, dt: Union[float, np.ndarray]) -> np.ndarray:
     """Cumulative trapezoidal integral along the last axis, starting at 0
     (dt: a scalar step or the (N-1,) steps)."""
     a = np.asarray(a, dtype=float)

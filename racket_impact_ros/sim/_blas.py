@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+from typing import Iterator
 
 _SET = ('scipy_openblas_set_num_threads64_', 'scipy_openblas_set_num_threads', 'openblas_set_num_threads64_',
         'openblas_set_num_threads')
@@ -46,7 +47,9 @@ def _libraries():
 
 
 @contextlib.contextmanager
-def single_threaded():
+def single_threaded() -> Iterator[None]:
+    """Context manager: the loaded OpenBLAS libraries run one thread inside, their thread counts are
+    restored on exit (a no-op if none is found)."""
     libs = _libraries()
     before = []
     for setter, getter in libs:

@@ -6,13 +6,13 @@ inertia), both piecewise constant per element along the long axis x.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Sequence, Tuple
 
 import numpy as np
 from scipy.linalg import eigh
 
 
-def bending_element(ei: float, m_per_len: float, length: float):
+def bending_element(ei: float, m_per_len: float, length: float) -> Tuple[np.ndarray, np.ndarray]:
     """Stiffness and consistent mass of one Euler-Bernoulli element (w1, t1, w2, t2)."""
     l = length
     k = ei / l ** 3 * np.array([[12, 6 * l, -12, 6 * l],
@@ -26,14 +26,15 @@ def bending_element(ei: float, m_per_len: float, length: float):
     return k, m
 
 
-def torsion_element(gj: float, inertia_per_len: float, length: float):
+def torsion_element(gj: float, inertia_per_len: float, length: float) -> Tuple[np.ndarray, np.ndarray]:
     """Stiffness and consistent rotary inertia of one torsion element (phi1, phi2)."""
     k = gj / length * np.array([[1.0, -1.0], [-1.0, 1.0]])
     m = inertia_per_len * length / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
     return k, m
 
 
-def assemble_bending(nodes: np.ndarray, ei: Sequence[float], m_per_len: Sequence[float]):
+def assemble_bending(nodes: np.ndarray, ei: Sequence[float],
+                     m_per_len: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
     """Global (2(N+1))^2 bending K, M for element-constant EI and mass per length."""
     n = len(nodes)
     kg = np.zeros((2 * n, 2 * n))
@@ -46,7 +47,8 @@ def assemble_bending(nodes: np.ndarray, ei: Sequence[float], m_per_len: Sequence
     return kg, mg
 
 
-def assemble_torsion(nodes: np.ndarray, gj: Sequence[float], inertia_per_len: Sequence[float]):
+def assemble_torsion(nodes: np.ndarray, gj: Sequence[float],
+                     inertia_per_len: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
     """Global (N+1)^2 torsion K, M."""
     n = len(nodes)
     kg = np.zeros((n, n))
@@ -81,7 +83,7 @@ def linear_row(nodes: np.ndarray, x: float) -> np.ndarray:
     return row
 
 
-def free_modes(k: np.ndarray, m: np.ndarray):
+def free_modes(k: np.ndarray, m: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Undamped modes (omega rad/s ascending, mass-normalised shapes as columns)."""
     w2, phi = eigh(k, m)
     w2 = np.clip(w2, 0.0, None)

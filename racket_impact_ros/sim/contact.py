@@ -9,7 +9,7 @@ impact theory is used.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -28,6 +28,7 @@ class HystereticBall:
         self.rim = rim
 
     def loss_fraction(self, x_max: float) -> float:
+        """Fraction (1) of the compression work lost for the largest compression x_max (m), rim loss included."""
         m = self.model
         loss = m.loss_small + (m.loss_large - m.loss_small) * x_max / (x_max + m.loss_scale_m)
         if self.rim:
@@ -39,6 +40,8 @@ class HystereticBall:
         return loss * (self.n + 1.0) / (1.0 - loss)
 
     def force(self, x: float, x_max: float) -> float:
+        """Ball force (N) at compression x (m): loading law at or above x_max (m), unloading branch below,
+        0 for x <= 0 (no contact)."""
         if x <= 0.0:
             return 0.0
         f = self.k * x ** self.n
@@ -95,10 +98,12 @@ class ContactHistory:
 
     @property
     def cor(self) -> float:
+        """Coefficient of restitution (1): rebound over incoming speed."""
         return self.v_out / self.v_in
 
     @property
     def contact_time(self) -> float:
+        """Duration (s) of the contact: first to last step with a positive force, plus one step."""
         on = np.nonzero(self.force > 0.0)[0]
         if len(on) == 0:
             return 0.0
@@ -106,12 +111,14 @@ class ContactHistory:
 
     @property
     def peak_force(self) -> float:
+        """Largest contact force (N)."""
         return float(self.force.max())
 
     def impulse(self) -> float:
+        """Contact impulse (N s): the force integrated over the contact."""
         return float(np.trapezoid(self.force, self.t))
 
-    def states(self):
+    def states(self) -> Tuple[np.ndarray, np.ndarray]:
         """Real (q, qdot) histories, each (N, n)."""
         m = self.modal
         x = (self.y @ m.v.T).real

@@ -8,7 +8,7 @@ sim.yaml. Nothing here comes from the predictor.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Tuple, Union
 
 import numpy as np
 
@@ -21,7 +21,7 @@ class FrameError(ValueError):
     """The frame's mass specification cannot be met with positive densities."""
 
 
-def rim_half_width(racket: Racket, x) -> np.ndarray:
+def rim_half_width(racket: Racket, x: Union[float, np.ndarray]) -> np.ndarray:
     """Half width (m) of the strung face (ellipse) at long-axis position x; 0 outside."""
     u = (np.asarray(x, dtype=float) - racket.face_centre_from_grip_end_m) / racket.face_half_length_m
     return racket.face_half_width_m * np.sqrt(np.clip(1.0 - u * u, 0.0, None))
@@ -51,6 +51,7 @@ class Frame:
 
     @property
     def n_nodes(self) -> int:
+        """Number of beam nodes (N+1)."""
         return len(self.nodes)
 
     def mass_properties(self) -> Tuple[float, float, float]:
@@ -68,16 +69,18 @@ class Frame:
         com = first / mass
         return float(mass), float(com), float(second - mass * com * com)
 
-    def bending_modes(self):
+    def bending_modes(self) -> Tuple[np.ndarray, np.ndarray]:
         """Free-free bending modes: (f Hz, mass-normalised shapes) incl. two rigid modes."""
         omega, phi = free_modes(self.kb, self.mb)
         return omega / (2 * np.pi), phi
 
-    def torsion_modes(self):
+    def torsion_modes(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Free-free torsion modes: (f Hz, mass-normalised shapes) incl. the rigid roll mode."""
         omega, phi = free_modes(self.kt, self.mt)
         return omega / (2 * np.pi), phi
 
     def deflection_shape(self, phi_col: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Bending deflection of the shape ``phi_col`` at long-axis positions x (m from the grip end)."""
         return np.array([hermite_row(self.nodes, xi) @ phi_col for xi in x])
 
     def mode_nodes(self, k: int = 0, samples: int = 700) -> np.ndarray:

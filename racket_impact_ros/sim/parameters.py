@@ -198,17 +198,21 @@ class SimParameters:
     source: str = ''
 
     def frame_for(self, racket_name: str) -> FrameModel:
+        """The frame model for the named racket preset, or the ``default`` one."""
         return self.frames.get(racket_name, self.frames['default'])
 
     def ball_for(self, ball_name: str) -> BallModel:
+        """The ball model for the named ball preset, or the ``default`` one."""
         return self.balls.get(ball_name, self.balls['default'])
 
     def sensor_set(self, name: str) -> SensorSet:
+        """The named sensor set; ConfigError if unknown."""
         if name not in self.sensor_sets:
             raise ConfigError(f'{self.source}: unknown sensor set {name!r}; known: {", ".join(self.sensor_sets)}')
         return self.sensor_sets[name]
 
     def session(self, name: str) -> SessionPreset:
+        """The named session preset; ConfigError if unknown."""
         if name not in self.sessions:
             raise ConfigError(f'{self.source}: unknown session preset {name!r}; known: {", ".join(self.sessions)}')
         return self.sessions[name]

@@ -49,6 +49,7 @@ def sensor_dynamics(x: np.ndarray, model: SensorModel, rate: float) -> np.ndarra
 
 
 def zero_phase(x: np.ndarray, sos: Optional[np.ndarray]) -> np.ndarray:
+    """Forward-backward (zero-phase) filtering of x along axis 0; x itself if ``sos`` is None."""
     if sos is None:
         return x
     return signal.sosfiltfilt(sos, x, axis=0, padtype=None)
@@ -59,7 +60,8 @@ def noise_rms(model: SensorModel, fs: float) -> float:
     return model.noise_density_mps2_per_rthz * np.sqrt(min(model.bandwidth_hz, fs / 2.0))
 
 
-def segment_draws(seed: int, sensor_index: int, segment: int, model: SensorModel, fs: float):
+def segment_draws(seed: int, sensor_index: int, segment: int, model: SensorModel,
+                  fs: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(noise (S,3), jitter_s (S,), keep mask (S,)) for one fixed segment of samples, reproducible."""
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), 7, sensor_index, segment])))
     noise = rng.standard_normal((NOISE_SEGMENT, 3)) * noise_rms(model, fs)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from typing import Dict, Iterator, List, Optional, Union
+from typing import Any, Dict, Iterator, List, Optional, Tuple, Union
 
 import numpy as np
 
@@ -67,7 +67,9 @@ class SessionPlan:
     strokes: Optional[List[dict]] = None  # explicit strokes (keys of StrokeSpec) instead of random draws
 
     @classmethod
-    def from_preset(cls, name: str = 'default_lab', params: Optional[SimParameters] = None, **overrides) -> 'SessionPlan':
+    def from_preset(cls, name: str = 'default_lab', params: Optional[SimParameters] = None,
+                    **overrides: Any) -> 'SessionPlan':
+        """Plan from the sim.yaml session preset ``name``, with fields replaced by ``overrides``."""
         params = params or load_sim_parameters()
         preset = params.session(name)
         values = {f.name: getattr(preset, f.name) for f in dataclasses.fields(preset) if f.name != 'description'}
@@ -88,6 +90,8 @@ class StrokeSpec:
 
 
 def draw_schedule(plan: SessionPlan, racket: Racket) -> List[StrokeSpec]:
+    """The session's strokes (impact time s, ball speed m/s, angular velocity rad/s, location m, tension lb):
+    ``plan.strokes`` if given, else drawn from the plan's distributions (reproducible for the seed)."""
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(plan.seed), 999])))
     specs: List[StrokeSpec] = []
     if plan.strokes is not None:
@@ -159,8 +163,9 @@ class SessionChunk:
 class SessionEngine:
     """Lazily simulated session; samples of any index range on demand."""
 
-    def __init__(self, plan: SessionPlan, racket=None, ball=None, strings=None, arm=None, layout=None,
-                 params: Optional[SimParameters] = None):
+    def __init__(self, plan: SessionPlan, racket: Union[str, Racket, None] = None, ball: Union[str, Ball, None] = None,
+                 strings: Union[str, Strings, None] = None, arm: Union[str, Arm, None] = None,
+                 layout: Union[str, SensorLayout, None] = None, params: Optional[SimParameters] = None):
         self.params = params or load_sim_parameters()
         self.plan = plan
         self.racket: Racket = _preset('racket', racket)
@@ -205,15 +210,18 @@ class SessionEngine:
 
     # -- clock ----------------------------------------------------------
     def times_ns(self, k0: int, k1: int) -> np.ndarray:
+        """Nominal session-clock stamps (ns, int64) of samples [k0, k1)."""
         k = np.arange(k0, k1, dtype=np.int64)
         return int(self.plan.start_ns) + (k * 1_000_000_000 + int(self.fs) // 2) // int(round(self.fs)) \
             if float(self.fs).is_integer() else int(self.plan.start_ns) + np.round(k * (1e9 / self.fs)).astype(np.int64)
 
     # -- strokes --------------------------------------------------------
     def racket_speed(self, spec: StrokeSpec) -> float:
+        """Racket speed (m/s) at the impact point: angular velocity times its distance from the shoulder."""
         return spec.angular_velocity_radps * (spec.location_m - self.x_shoulder)
 
     def stroke(self, i: int) -> _StrokeSignals:
+        """Simulated impact of stroke i and its anti-aliased clean and measured signals (m/s^2), cached."""
         if i in self._strokes:
             return self._strokes[i]
         t0 = time.perf_counter()
@@ -245,6 +253,7 @@ class SessionEngine:
                 if s.impact_time_s - self._pre_s <= t1 and s.impact_time_s + window >= t0]
 
     def release_before(self, t_s: float) -> None:
+        """Drop cached strokes with their truth recorded that ended more than 0.1 s before t_s (s)."""
         for i in [i for i, s in self._strokes.items() if s.end_s < t_s - 0.1 and s.truth is not None]:
             del self._strokes[i]
 
@@ -272,7 +281,8 @@ class SessionEngine:
             k += m
         return noise, jitter, keep
 
-    def samples(self, sensor: str, k0: int, k1: int):
+    def samples(self, sensor: str, k0: int,
+                k1: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(times_ns, measured (N,3), clean (N,3), saturated (N,), keep (N,)) for samples [k0, k1)."""
         t_start = time.perf_counter()
         k0, k1 = max(0, k0), min(self.n_samples, k1)
@@ -304,6 +314,8 @@ class SessionEngine:
 
     # -- truth ----------------------------------------------------------
     def truth(self, i: int) -> dict:
+        """Truth record of stroke i (impact time ns, speeds m/s, contact time s, peak force N,
+        peak accelerations m/s^2, saturation), cached."""
         sig = self.stroke(i)
         if sig.truth is not None:
             return sig.truth
@@ -344,6 +356,7 @@ class SessionEngine:
 
     # -- chunks ---------------------------------------------------------
     def chunks(self, chunk_s: float = 1.0) -> Iterator[SessionChunk]:
+        """Yield the session in successive chunks of ``chunk_s`` (s), each with the truth of its impacts."""
         if chunk_s <= 0:
             raise ValueError('chunk_s must be > 0')
         step = max(1, int(round(chunk_s * self.fs)))
@@ -364,6 +377,8 @@ class SessionEngine:
             self.release_before(t1_s)
 
     def metadata(self) -> dict:
+        """Session description: plan, presets, sample rate (Hz), duration (s), sensor models and
+        biases (m/s^2), timings (s)."""
         plan = dataclasses.asdict(self.plan) if not isinstance(self.plan.sensor_set, SensorSet) else {
             **{k: v for k, v in dataclasses.asdict(self.plan).items() if k != 'sensor_set'}, 'sensor_set': 'custom'}
         return {
@@ -378,8 +393,10 @@ class SessionEngine:
         }
 
 
-def iter_session_chunks(plan: Optional[SessionPlan] = None, racket=None, ball=None, strings=None, arm=None,
-                        layout=None, chunk_s: float = 1.0, params: Optional[SimParameters] = None
+def iter_session_chunks(plan: Optional[SessionPlan] = None, racket: Union[str, Racket, None] = None,
+                        ball: Union[str, Ball, None] = None, strings: Union[str, Strings, None] = None,
+                        arm: Union[str, Arm, None] = None, layout: Union[str, SensorLayout, None] = None,
+                        chunk_s: float = 1.0, params: Optional[SimParameters] = None
                         ) -> Iterator[SessionChunk]:
     """Yield successive ``SessionChunk`` s; each truth record comes with the chunk holding its impact."""
     engine = SessionEngine(plan or SessionPlan.from_preset(), racket, ball, strings, arm, layout, params)
@@ -387,8 +404,9 @@ def iter_session_chunks(plan: Optional[SessionPlan] = None, racket=None, ball=No
 
 
 def simulate_session(plan: Optional[SessionPlan] = None, racket: Union[str, Racket, None] = 'seed_graphite',
-                     ball=None, strings=None, arm=None, layout=None, params: Optional[SimParameters] = None,
-                     chunk_s: float = 5.0) -> SimulatedSession:
+                     ball: Union[str, Ball, None] = None, strings: Union[str, Strings, None] = None,
+                     arm: Union[str, Arm, None] = None, layout: Union[str, SensorLayout, None] = None,
+                     params: Optional[SimParameters] = None, chunk_s: float = 5.0) -> SimulatedSession:
     """Whole session in memory: measured streams, clean signals, truth, metadata."""
     t0 = time.perf_counter()
     engine = SessionEngine(plan or SessionPlan.from_preset(), racket, ball, strings, arm, layout, params)

@@ -75,6 +75,7 @@ class StrokeResult:
 
     @property
     def relative_speed(self) -> float:
+        """Closing speed of ball and racket V_B0 + V_R0 (m/s), the contact's incoming speed."""
         return self.ball_speed_in + self.racket_speed
 
     @property

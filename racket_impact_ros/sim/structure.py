@@ -56,9 +56,11 @@ class Structure:
 
     @property
     def n(self) -> int:
+        """Number of DOFs."""
         return self.m.shape[0]
 
     def modal(self) -> 'ModalSystem':
+        """The structure's complex modal form."""
         return ModalSystem(self)
 
 
@@ -102,6 +104,7 @@ class ModalSystem:
         return np.atleast_2d(rows) @ self.v[:self.n]
 
     def vel_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Modal weights giving velocities rows @ qdot = Re(W @ y)."""
         return np.atleast_2d(rows) @ self.v[self.n:]
 
     def frequencies_hz(self) -> Tuple[np.ndarray, np.ndarray]:
@@ -127,6 +130,7 @@ class _Dofs:
         self.slices: Dict[str, slice] = {}
 
     def add(self, name: str, count: int) -> slice:
+        """Append ``count`` DOFs named ``name``; returns their slice."""
         sl = slice(self.size, self.size + count)
         self.slices[name] = sl
         self.size += count
@@ -139,7 +143,8 @@ def _row(n: int, sl: slice, values: np.ndarray) -> np.ndarray:
     return r
 
 
-def string_laws_geometry(racket: Racket, strings: Strings, model: StringbedModel, x: float, y: float, tension_lb: float):
+def string_laws_geometry(racket: Racket, strings: Strings, model: StringbedModel, x: float, y: float,
+                         tension_lb: float) -> List[Tuple[float, float, List[Tuple[float, float, float]]]]:
     """Per direction (mains, crosses): (k1, k3, anchors [(x, y, share)]) for a load at (x, y) on the face.
 
     A string with pre-tension S0 loaded transversely at distances a, b from its
@@ -182,6 +187,7 @@ class _Assembly:
 
     @property
     def n(self) -> int:
+        """Number of DOFs assembled so far."""
         return self.m.shape[0]
 
     def frame_row(self, px: float, py: float) -> np.ndarray:

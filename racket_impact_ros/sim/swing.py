@@ -53,7 +53,7 @@ class SwingTrack:
         i1 = int(np.searchsorted(self._impact_times_s, float(t.max()) + tf, side='right'))
         return self.impacts[i0:i1]
 
-    def omega_alpha(self, t: np.ndarray):
+    def omega_alpha(self, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Angular velocity (rad/s) and acceleration (rad/s^2) of the swing at times ``t`` (s)."""
         t = np.asarray(t, dtype=float)
         w = np.zeros_like(t)
