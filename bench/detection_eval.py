@@ -16,7 +16,9 @@ Sources (each reported separately):
 A detection matches a stroke when its onset is within 5 ms of the truth
 ``impact_time_ns`` (contact start); each stroke and each detection is used once.
 False impacts are unmatched detections, per 1000 s of recording.  Onset error =
-detected onset - true contact start (ms, positive = late).
+detected onset - true contact start (ms, positive = late); "in 1/2/3 sd" = the share (%)
+of matched strokes whose |onset error| is within 1, 2 and 3 x the detection's reported
+``onset_uncertainty_s``.
 
 Simulator sessions and the corpus (a racket: the default presets) are run
 with the pipeline's detector settings, which move the grip's kink-fit onset
@@ -47,21 +49,24 @@ ROOT = Path(__file__).resolve().parent.parent
 MATCH_S = 0.005
 
 
-def match(dets: List[ImpactWindow], truth_ns: np.ndarray) -> Tuple[np.ndarray, int, np.ndarray]:
-    """Greedy nearest matching: (onset errors ms for matched strokes, n false, matched mask)."""
+def match(dets: List[ImpactWindow], truth_ns: np.ndarray) -> Tuple[np.ndarray, int, np.ndarray, np.ndarray]:
+    """Greedy nearest matching: (onset errors ms for matched strokes, n false, matched mask,
+    the matched detections' reported onset uncertainty ms, in the errors' order)."""
     on = np.array([d.onset_ns for d in dets], np.int64)
     used = np.zeros(on.shape[0], bool)
     errs, ok = [], np.zeros(truth_ns.shape[0], bool)
     pairs = sorted(((abs(int(o) - int(t)), i, j) for j, t in enumerate(truth_ns) for i, o in enumerate(on)
                     if abs(int(o) - int(t)) <= MATCH_S * 1e9))
-    err_by = {}
+    err_by, det_by = {}, {}
     for _, i, j in pairs:
         if used[i] or ok[j]:
             continue
         used[i] = ok[j] = True
         err_by[j] = (on[i] - truth_ns[j]) * 1e-6
+        det_by[j] = i
     errs = np.array([err_by[j] for j in sorted(err_by)])
-    return errs, int((~used).sum()), ok
+    sigmas = np.array([dets[det_by[j]].onset_uncertainty_s * 1e3 for j in sorted(det_by)])
+    return errs, int((~used).sum()), ok, sigmas
 
 
 class Tally:
@@ -72,16 +77,18 @@ class Tally:
         self.false = 0
         self.seconds = 0.0
         self.errs: List[float] = []
+        self.sigmas: List[float] = []
         self.misses: List[str] = []
         self.cpu = 0.0
 
     def add(self, dets, truth_ns, seconds, cpu, labels=None):
-        errs, false, ok = match(dets, truth_ns)
+        errs, false, ok, sigmas = match(dets, truth_ns)
         self.n += truth_ns.shape[0]
         self.hit += int(ok.sum())
         self.false += false
         self.seconds += seconds
         self.errs.extend(errs.tolist())
+        self.sigmas.extend(sigmas.tolist())
         self.cpu += cpu
         if labels is not None:
             self.misses.extend(labels[j] for j in np.flatnonzero(~ok))
@@ -91,16 +98,19 @@ class Tally:
         rec = 100.0 * self.hit / self.n if self.n else float('nan')
         fr = 1000.0 * self.false / self.seconds if self.seconds else float('nan')
         if e.size:
-            st = f'{e.mean():+8.3f} {np.sqrt(np.mean(e ** 2)):7.3f} {np.percentile(np.abs(e), 95):7.3f} {np.abs(e).max():7.3f}'
+            z = np.abs(e) / np.array(self.sigmas)
+            cover = '/'.join(f'{100.0 * np.mean(z < k):.0f}' for k in (1, 2, 3))
+            st = (f'{e.mean():+8.3f} {np.sqrt(np.mean(e ** 2)):7.3f} {np.percentile(np.abs(e), 95):7.3f} '
+                  f'{np.abs(e).max():7.3f} {cover:>11s}')
         else:
-            st = f'{"-":>8s} {"-":>7s} {"-":>7s} {"-":>7s}'
+            st = f'{"-":>8s} {"-":>7s} {"-":>7s} {"-":>7s} {"-":>11s}'
         rtf = self.seconds / self.cpu if self.cpu else float('nan')
         return (f'{self.name:34s} {self.n:5d} {rec:7.2f} {self.false:4d} {self.seconds:7.0f} {fr:7.2f} {st} '
                 f'{rtf:6.0f}')
 
 
 HEADER = (f'{"source":34s} {"truth":>5s} {"recall%":>7s} {"FP":>4s} {"seconds":>7s} {"FP/ks":>7s} '
-          f'{"mean ms":>8s} {"rms ms":>7s} {"p95 ms":>7s} {"max ms":>7s} {"RTF":>6s}')
+          f'{"mean ms":>8s} {"rms ms":>7s} {"p95 ms":>7s} {"max ms":>7s} {"in 1/2/3 sd":>11s} {"RTF":>6s}')
 
 
 def tally_session(tal: Tally, sess, cfg, labels=None) -> Tuple[List[ImpactWindow], np.ndarray]:
@@ -130,11 +140,12 @@ def eval_sim(presets, seeds, cfg) -> List[Tally]:
             dets, truth = tally_session(tal, sess, cfg, labels)
             fr = np.array([bool(r['frame_hit']) for r in sess.truth])
             if fr.any():
-                e, _, ok = match(dets, truth)
+                e, _, ok, sd = match(dets, truth)
                 tal_frame.n += int(fr.sum())
                 tal_frame.hit += int((ok & fr).sum())
-                e_all = dict(zip(np.flatnonzero(ok), e))
-                tal_frame.errs.extend(e_all[j] for j in np.flatnonzero(ok & fr))
+                e_all = dict(zip(np.flatnonzero(ok), zip(e, sd)))
+                tal_frame.errs.extend(e_all[j][0] for j in np.flatnonzero(ok & fr))
+                tal_frame.sigmas.extend(e_all[j][1] for j in np.flatnonzero(ok & fr))
         out.append(tal)
         if tal_frame.n:
             out.append(tal_frame)
