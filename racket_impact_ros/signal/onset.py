@@ -13,10 +13,12 @@ the threshold (SNR dependent).  The picker instead fits the kink:
    peak below max(10 % of the peak, 5 sigma);
 3. least-squares fit, on the *raw* samples from ``fit_pre_s`` before the coarse
    onset up to the first sample reaching ``fit_fraction`` of the peak, of
-   ``z = a + b u + c max(0, u - tau)`` (linear baseline + ramp) over a grid of
+   ``z = a + b u + c max(0, u - tau)^p`` (linear baseline + kink, see Shapes) over a grid of
    tau at 1/8 sample, refined by a parabola: sub-sample onset; the uncertainty
    is the half-width of the tau interval whose SSE is within one residual
-   variance of the minimum. tau is bounded above by the first persistent
+   variance of the minimum, combined with the spread of the onsets the other
+   shapes give, weighted by their Akaike weights (``shape_spread_s``: the
+   kink's shape is a model choice too). tau is bounded above by the first persistent
    departure from the local baseline (a run of 0.1 ms beyond a threshold set for
    ``depart_false_rate`` false departures per impact, see ``run_threshold``;
    or, without one, by the first sample
@@ -27,12 +29,13 @@ the threshold (SNR dependent).  The picker instead fits the kink:
    onset is the departure itself, half a sample before the first departed
    sample (method 'departure').
 
-Bias: none for a force whose onset is linear (ideal half-sine); for a
-force rising as u^p (p > 1, e.g. a Hertzian ball contact F ~ x^1.5) the ramp
-fitted over the first ``fit_fraction`` of the lobe lands late by roughly
-(1 - 1/p)·(time to reach that fraction) / 2, typically 0.02-0.1 ms at
-fit_fraction 0.3 for a 4-5 ms contact.  A sensor's own bandwidth (anti-alias
-filter) adds its group delay (~1/(2 pi f_c) per pole).
+Shapes: the kink is max(0, u - tau)^p with p from 1 (an ideal half-sine force)
+to 3 in steps of 0.1 (``RAMP_POWERS``; a Hertzian ball contact starts as
+F ~ t^1.5). With p = 1, 2, 3 only, a t^1.5 or t^2.5 onset came about 0.09 ms
+early: the nearest shape's fit extrapolates the curve back too far. A response
+that is not a power law over the fitted part still leaves a shape bias.  A
+sensor's own bandwidth (anti-alias filter) adds its group delay (~1/(2 pi f_c)
+per pole).
 
 Below ``low_rate_hz`` the ramp has 0-1 samples: the fit then uses a half-sine
 template of duration ``contact_time_s`` up to the first-lobe peak, and the
@@ -40,14 +43,22 @@ uncertainty is at least 0.3 sample period.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy import signal as sps
 
 from racket_impact_ros.signal.run_threshold import correlation_time, departure_sigma
 
+
+#: Kink shapes max(0, u - tau)^p fitted, p from 1 (an ideal half-sine force at a rigid point)
+#: to 3 in steps of 0.1: a Hertzian contact (F ~ t^1.5) or a smoothed front lies between the
+#: integers, and fitting p = 1, 2, 3 alone put such onsets 0.05-0.1 ms early.
+RAMP_POWERS = tuple(round(1.0 + 0.1 * k, 1) for k in range(21))
+#: the powers are compared on every this many taus of the 1/8-sample grid (a half sample)
+POWER_SCAN_STRIDE = 4
 
 #: Methods whose onset is the first arrival of the response (a handle sensor's then lags
 #: the contact by the bending-wave front's travel); 'halfsine_fit' fits the main lobe.
@@ -195,29 +206,61 @@ def _threshold_span(times_ns: np.ndarray, u: np.ndarray, hp: np.ndarray, lobe: _
 
 def _refined_minimum(taus: np.ndarray, sse: np.ndarray) -> Tuple[int, float]:
     """Index of the grid's least SSE and the parabola-refined tau (s) through it."""
+    k, tau, _ = _parabola_minimum(taus, sse)
+    return k, tau
+
+
+def _parabola_minimum(taus: np.ndarray, sse: np.ndarray) -> Tuple[int, float, float]:
+    """Index of the grid's least SSE, and the tau (s) and SSE ((m/s^2)^2) at the vertex of
+    the parabola through it and its neighbours (the grid point itself at an end)."""
     k = int(np.argmin(sse))
-    tau = taus[k]
+    tau, low = taus[k], float(sse[k])
     if 0 < k < taus.shape[0] - 1:
         y0, y1, y2 = sse[k - 1], sse[k], sse[k + 1]
         den = y0 - 2 * y1 + y2
         if np.isfinite(den) and den > 0:
             tau = taus[k] + 0.5 * (y0 - y2) / den * (taus[1] - taus[0])
-    return k, float(tau)
+            low = float(y1 - (y0 - y2) ** 2 / (8.0 * den))
+    return k, float(tau), low
 
 
 def _best_kink(uu: np.ndarray, zz: np.ndarray, taus: np.ndarray, low: bool, contact_time_s: float,
-               powers: Sequence[float]):
+               powers: Sequence[float]) -> Tuple[Optional[np.ndarray], Optional[np.ndarray], List[Tuple[float, float]]]:
     """SSE over taus and shape coefficients of the best-fitting kink: the half-sine template
     below ``low_rate_hz``, else the ramp power (ideal half-sine force at a rigid point: 1;
-    Hertzian contact, dispersive bending-wave arrival: smoother) of least SSE."""
+    Hertzian contact, dispersive bending-wave arrival: smoother) of least SSE. The powers are
+    compared on every ``POWER_SCAN_STRIDE``-th tau, the best one is fitted on all of them.
+    Third: every power's (least SSE, refined tau s) on that scan, for the uncertainty."""
     if low:
-        return _kink_fit(uu, zz, taus, contact_time_s, 1.0)
-    best = None
-    for pw in powers:
-        sse_p, coef_p = _kink_fit(uu, zz, taus, None, pw)
-        if sse_p is not None and (best is None or np.min(sse_p) < np.min(best[0])):
-            best = (sse_p, coef_p)
-    return best if best is not None else (None, None)
+        sse, coef = _kink_fit(uu, zz, taus, contact_time_s)
+        return (None, None, []) if sse is None else (sse[0], coef[0], [])
+    scan = taus[::POWER_SCAN_STRIDE] if taus.shape[0] >= 3 * POWER_SCAN_STRIDE else taus
+    sse_scan, _ = _kink_fit(uu, zz, scan, None, powers)
+    if sse_scan is None:
+        return None, None, []
+    minima = [_parabola_minimum(scan, row) for row in sse_scan]
+    usable = [j for j, (_, tau, low_sse) in enumerate(minima) if np.isfinite(low_sse) and np.isfinite(tau)]
+    fits = [(minima[j][2], minima[j][1]) for j in usable]
+    if not usable:
+        return None, None, fits
+    best = min(usable, key=lambda j: minima[j][2])
+    sse, coef = _kink_fit(uu, zz, taus, None, (powers[best],))
+    return (None, None, fits) if sse is None else (sse[0], coef[0], fits)
+
+
+def shape_spread_s(fits: Sequence[Tuple[float, float]], variance: float) -> float:
+    """Model-averaged spread (s) of the onset over the kink shapes: the standard deviation of
+    their taus (s) weighted by exp(-(SSE - SSE_min) / (2 variance)), the Akaike weights of
+    fits with equal parameter counts (Burnham & Anderson, multi-model inference); variance is
+    the best fit's residual variance ((m/s^2)^2). 0 for fewer than two shapes."""
+    if len(fits) < 2 or not variance > 0:
+        return 0.0
+    sse = np.array([f[0] for f in fits])
+    tau = np.array([f[1] for f in fits])
+    w = np.exp(-(sse - sse.min()) / (2.0 * variance))
+    w /= w.sum()
+    mean = float(w @ tau)
+    return float(np.sqrt(w @ (tau - mean) ** 2))
 
 
 def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, *,
@@ -225,7 +268,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
                lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 5000.0,
                contact_time_s: float = 0.0045, depart_false_rate: float = 1e-4, depart_fraction: float = 0.001,
                baseline_s: float = 0.004, precursor_s: float = 0.0025,
-               powers: Sequence[float] = (1.0, 2.0, 3.0)) -> Optional[OnsetEstimate]:
+               powers: Sequence[float] = RAMP_POWERS) -> Optional[OnsetEstimate]:
     """Estimate the contact start from raw shock-axis samples around a trigger.
 
     ``times_ns``/``z`` should start >= 30 ms before the trigger (high-pass settling)
@@ -264,7 +307,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     taus = np.arange(tlo, thi + 1e-12, period / 8.0)
     if taus.shape[0] < 3:
         return span.fallback
-    sse, coef = _best_kink(uu, zz, taus, low, contact_time_s, powers)
+    sse, coef, fits = _best_kink(uu, zz, taus, low, contact_time_s, powers)
     if sse is None:
         return span.fallback
     k, tau = _refined_minimum(taus, sse)
@@ -274,6 +317,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     var = max(float(sse[k]) / dof, 1e-12)
     inside = taus[sse <= sse[k] + var]
     unc = max(0.5 * float(inside[-1] - inside[0]) if inside.shape[0] else period, period / 8.0)
+    unc = math.hypot(unc, shape_spread_s(fits, var))
     if low:
         unc = max(unc, 0.3 * period)
     # a dropout around the onset: the contact start lies somewhere in the gap
@@ -284,45 +328,44 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
                          'halfsine_fit' if low else 'ramp_fit', lobe.peak, sigma)
 
 
-def _kink_fit(u: np.ndarray, z: np.ndarray, taus: np.ndarray, tc: Optional[float], power: float = 1.0):
-    """SSE and shape coefficient of z = a + b u + c g(u - tau) for every tau (batched).
+def _kink_fit(u: np.ndarray, z: np.ndarray, taus: np.ndarray, tc: Optional[float],
+              powers: Sequence[float] = (1.0,)) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+    """SSE ((m/s^2)^2) and shape coefficient of z = a + b u + c g(u - tau) for every power
+    and tau (batched; both of shape (len(powers), len(taus)), or None, None).
 
-    g(d) = max(d, 0)^power, or a half-sine of duration tc when tc is given.
+    g(d) = max(d, 0)^power, or a half-sine of duration tc (s) when tc is given (one row).
     """
     scale = 1e3  # ms units for conditioning
     z = z - z.mean()
     us = (u - u[0]) * scale
     d = (u[None, :] - taus[:, None]) * scale
     if tc is None:
-        h = np.maximum(d, 0.0)
-        if power != 1.0:
-            h = h ** power
+        h = np.maximum(d, 0.0)[None] ** np.asarray(powers, dtype=np.float64)[:, None, None]
     else:
         tcs = tc * scale
-        h = np.where((d > 0) & (d < tcs), np.sin(np.pi * np.clip(d, 0, tcs) / tcs), 0.0)
+        h = np.where((d > 0) & (d < tcs), np.sin(np.pi * np.clip(d, 0, tcs) / tcs), 0.0)[None]
     n = float(u.shape[0])
     su, suu, sz, suz = us.sum(), us @ us, z.sum(), us @ z
-    sh = h.sum(1)
+    sh = h.sum(-1)
     suh = h @ us
-    shh = np.einsum('ij,ij->i', h, h)
+    shh = np.einsum('pij,pij->pi', h, h)
     shz = h @ z
-    m = taus.shape[0]
-    g = np.empty((m, 3, 3))
-    g[:, 0, 0] = n
-    g[:, 0, 1] = g[:, 1, 0] = su
-    g[:, 1, 1] = suu
-    g[:, 0, 2] = g[:, 2, 0] = sh
-    g[:, 1, 2] = g[:, 2, 1] = suh
-    g[:, 2, 2] = shh
-    r = np.stack([np.full(m, sz), np.full(m, suz), shz], axis=1)
+    g = np.empty(shh.shape + (3, 3))
+    g[..., 0, 0] = n
+    g[..., 0, 1] = g[..., 1, 0] = su
+    g[..., 1, 1] = suu
+    g[..., 0, 2] = g[..., 2, 0] = sh
+    g[..., 1, 2] = g[..., 2, 1] = suh
+    g[..., 2, 2] = shh
+    r = np.stack([np.full(shh.shape, sz), np.full(shh.shape, suz), shz], axis=-1)
     ok = shh > 1e-18
     if not ok.any():
         return None, None
     g[~ok] = np.eye(3)
     try:
-        beta = np.linalg.solve(g, r[:, :, None])[:, :, 0]
+        beta = np.linalg.solve(g, r[..., None])[..., 0]
     except np.linalg.LinAlgError:
         return None, None
-    sse = float(z @ z) - np.einsum('ij,ij->i', beta, r)
+    sse = float(z @ z) - np.einsum('pij,pij->pi', beta, r)
     sse = np.where(ok, np.maximum(sse, 0.0), np.inf)
-    return sse, beta[:, 2]
+    return sse, beta[..., 2]

@@ -14,7 +14,7 @@ import pytest
 from racket_impact_ros.bag import open_bag
 from racket_impact_ros.pipeline import ImpactPipeline
 from racket_impact_ros.signal.detect import detect_offline
-from racket_impact_ros.signal.onset import pick_onset
+from racket_impact_ros.signal.onset import pick_onset, shape_spread_s
 
 BAGS = Path(__file__).resolve().parents[2] / 'bags'
 
@@ -94,3 +94,58 @@ def test_a_window_starting_just_before_the_rise_gives_an_onset(lead_s):
     est = pick_onset(t_ns[keep], z[keep], int(0.3e-3 * 1e9), FS_HZ)
     assert est is not None
     assert abs(est.onset_ns * 1e-9) < 0.1e-3, est
+
+
+def _power_law_rise(power: float, onset_s: float, sigma: float, rng: np.random.Generator):
+    """Samples (ns, m/s^2): baseline with white noise ``sigma`` and a rise
+    3000 m/s^2 x min(((t - onset) / 1 ms)^power, 1) from ``onset_s``."""
+    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
+    u = np.clip(t - onset_s, 0.0, None) / 1e-3
+    z = 2.0 + rng.normal(0.0, sigma, t.size) + 3000.0 * np.minimum(u, 1.0) ** power
+    return np.round(t * 1e9).astype(np.int64), z
+
+
+@pytest.mark.parametrize('power', [1.5, 2.5])
+def test_power_law_onsets_between_the_integer_powers_are_not_early(power):
+    """A Hertzian ball contact starts as F ~ t^1.5, a smoothed front steeper still. With the
+    kink shapes t^1, t^2, t^3 alone such onsets came 0.09 ms early (the nearest integer
+    power's ramp extrapolated back); the picker now fits powers between them."""
+    rng = np.random.default_rng(21)
+    errors = []
+    for _ in range(40):
+        onset = rng.uniform(0.0, 5e-5)
+        est = pick_onset(*_power_law_rise(power, onset, 0.5, rng), int(0.3e-3 * 1e9), FS_HZ)
+        errors.append(est.onset_ns * 1e-9 - onset)
+    errors = np.array(errors) * 1e3
+    assert abs(errors.mean()) < 0.01, errors
+    assert np.sqrt(np.mean(errors ** 2)) < 0.02, errors
+
+
+@pytest.mark.parametrize('power', [1.5, 2.5])
+def test_the_onset_uncertainty_covers_power_law_onsets(power):
+    """With noise enough to leave the shape open (5 m/s^2 per sample), the reported
+    uncertainty, which includes the spread over the fitted shapes, holds at least 90 % of
+    the errors within 3 sigma (all of them here; without the shape term 92 % and 57 %, and
+    none with the integer powers alone, whose bias was in no sigma)."""
+    rng = np.random.default_rng(22)
+    z_scores = []
+    for _ in range(60):
+        onset = rng.uniform(0.0, 5e-5)
+        est = pick_onset(*_power_law_rise(power, onset, 5.0, rng), int(0.3e-3 * 1e9), FS_HZ)
+        z_scores.append(abs(est.onset_ns * 1e-9 - onset) / est.uncertainty_s)
+    assert np.mean(np.array(z_scores) < 3.0) >= 0.9, np.sort(z_scores)[-10:]
+
+
+def test_shape_spread_is_the_akaike_weighted_spread_of_the_onsets():
+    """Two shapes that fit equally well: half their onsets' difference; a third 20 residual
+    variances worse, 0.77 ms away, counts with weight exp(-10) (its share of the variance
+    about (e^-10 / 2) (0.77 / 0.03)^2, 1.5 %); 200 variances worse, not at all; a single
+    shape: no spread."""
+    var = 4.0
+    equal = [(100.0, 1.0e-4), (100.0, 1.6e-4)]
+    two = shape_spread_s(equal, var)
+    assert two == pytest.approx(0.3e-4, rel=1e-12)
+    three = shape_spread_s(equal + [(100.0 + 20 * var, 9.0e-4)], var)
+    assert 1.005 * two < three < 1.01 * two
+    assert shape_spread_s(equal + [(100.0 + 200 * var, 9.0e-4)], var) == pytest.approx(two, rel=1e-12)
+    assert shape_spread_s([(100.0, 1.0e-4)], var) == 0.0
