@@ -204,12 +204,6 @@ def _threshold_span(times_ns: np.ndarray, u: np.ndarray, hp: np.ndarray, lobe: _
     return _FitSpan(jc, jf, sgn, float(u[min(jc + 1, n - 1)]), fallback)
 
 
-def _refined_minimum(taus: np.ndarray, sse: np.ndarray) -> Tuple[int, float]:
-    """Index of the grid's least SSE and the parabola-refined tau (s) through it."""
-    k, tau, _ = _parabola_minimum(taus, sse)
-    return k, tau
-
-
 def _parabola_minimum(taus: np.ndarray, sse: np.ndarray) -> Tuple[int, float, float]:
     """Index of the grid's least SSE, and the tau (s) and SSE ((m/s^2)^2) at the vertex of
     the parabola through it and its neighbours (the grid point itself at an end)."""
@@ -310,7 +304,7 @@ def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, 
     sse, coef, fits = _best_kink(uu, zz, taus, low, contact_time_s, powers)
     if sse is None:
         return span.fallback
-    k, tau = _refined_minimum(taus, sse)
+    k, tau, _ = _parabola_minimum(taus, sse)
     if not np.isfinite(tau) or not np.isfinite(sse[k]) or (np.sign(coef[k]) != span.sign and coef[k] != 0):
         return span.fallback
     dof = max(uu.shape[0] - 4, 1)

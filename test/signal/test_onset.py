@@ -64,12 +64,19 @@ def test_corpus_onsets_at_20khz_within_target(bag_name):
         assert error_ms < 0.2, (record['location_from_grip_end_m'], error_ms)
 
 
+def _power_law_rise(power: float, onset_s: float, sigma: float, rng: np.random.Generator):
+    """Samples (ns, m/s^2): baseline with white noise ``sigma`` and a rise
+    3000 m/s^2 x min(((t - onset) / 1 ms)^power, 1) from ``onset_s``."""
+    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
+    u = np.clip(t - onset_s, 0.0, None) / 1e-3
+    z = 2.0 + rng.normal(0.0, sigma, t.size) + 3000.0 * np.minimum(u, 1.0) ** power
+    return np.round(t * 1e9).astype(np.int64), z
+
+
 def _noisy_steep_rise(sigma: float, rng: np.random.Generator):
     """Samples (ns, m/s^2): baseline with white noise ``sigma`` and a steep rise from t = 0
     (3000 m/s^2 per ms)."""
-    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
-    z = 2.0 + rng.normal(0.0, sigma, t.size) + 3000.0 * np.clip(t / 1e-3, 0.0, 1.0)
-    return np.round(t * 1e9).astype(np.int64), z
+    return _power_law_rise(1.0, 0.0, sigma, rng)
 
 
 def test_noise_alone_does_not_make_an_early_departure():
@@ -94,15 +101,6 @@ def test_a_window_starting_just_before_the_rise_gives_an_onset(lead_s):
     est = pick_onset(t_ns[keep], z[keep], int(0.3e-3 * 1e9), FS_HZ)
     assert est is not None
     assert abs(est.onset_ns * 1e-9) < 0.1e-3, est
-
-
-def _power_law_rise(power: float, onset_s: float, sigma: float, rng: np.random.Generator):
-    """Samples (ns, m/s^2): baseline with white noise ``sigma`` and a rise
-    3000 m/s^2 x min(((t - onset) / 1 ms)^power, 1) from ``onset_s``."""
-    t = np.arange(-0.04, 0.004, 1.0 / FS_HZ)
-    u = np.clip(t - onset_s, 0.0, None) / 1e-3
-    z = 2.0 + rng.normal(0.0, sigma, t.size) + 3000.0 * np.minimum(u, 1.0) ** power
-    return np.round(t * 1e9).astype(np.int64), z
 
 
 @pytest.mark.parametrize('power', [1.5, 2.5])
