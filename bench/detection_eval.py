@@ -57,16 +57,14 @@ def match(dets: List[ImpactWindow], truth_ns: np.ndarray) -> Tuple[np.ndarray, i
     errs, ok = [], np.zeros(truth_ns.shape[0], bool)
     pairs = sorted(((abs(int(o) - int(t)), i, j) for j, t in enumerate(truth_ns) for i, o in enumerate(on)
                     if abs(int(o) - int(t)) <= MATCH_S * 1e9))
-    err_by, det_by = {}, {}
+    by_stroke = {}
     for _, i, j in pairs:
         if used[i] or ok[j]:
             continue
         used[i] = ok[j] = True
-        err_by[j] = (on[i] - truth_ns[j]) * 1e-6
-        det_by[j] = i
-    errs = np.array([err_by[j] for j in sorted(err_by)])
-    sigmas = np.array([dets[det_by[j]].onset_uncertainty_s * 1e3 for j in sorted(det_by)])
-    return errs, int((~used).sum()), ok, sigmas
+        by_stroke[j] = ((on[i] - truth_ns[j]) * 1e-6, dets[i].onset_uncertainty_s * 1e3)
+    rows = np.array([by_stroke[j] for j in sorted(by_stroke)]).reshape(-1, 2)
+    return rows[:, 0], int((~used).sum()), ok, rows[:, 1]
 
 
 class Tally:
