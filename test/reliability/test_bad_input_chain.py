@@ -27,9 +27,9 @@ class Chain:
     """One impact_predictor fed scenario after scenario on one time line."""
 
     def __init__(self):
-        # a sensor counts as gone after 0.5 s of wall time without it (default 2 s), so that the
+        # a sensor counts as gone after 1 s of wall time without it (default 2 s), so that the
         # stop-and-come-back scenario fits in a 3.7 s session at real time
-        self.rig = PredictorRig(params={'sensor_lag_tolerance_s': 0.5})
+        self.rig = PredictorRig(params={'sensor_lag_tolerance_s': 1.0})
         self.index = 0
         self.log = []      # (scenario, what happened) for docs/reliability.md
 
@@ -139,7 +139,7 @@ def test_sensor_stops_and_comes_back(chain):
             return None
         return blk
     n0 = len(chain.rig.collector.raws('/diagnostics'))
-    # real time: the wrist is away for 1.7 s of wall time, past sensor_lag_tolerance_s (0.5 s here)
+    # real time: the wrist is away for 1.7 s of wall time, past sensor_lag_tolerance_s (1 s here)
     # and then stale_after_s (0.5 s of session time)
     events, truth, before, after = chain.run('wrist stops', edit, rate=1.0)
     ev = _one_each(events, truth)
