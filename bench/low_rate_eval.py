@@ -1,6 +1,7 @@
 """Low-rate sensors through the pipeline: the velocity-step estimate against the simulator's truth.
 
     .venv/bin/python bench/low_rate_eval.py [--rate 500] [--preset default_lab] [--seeds 7 8 9]
+                                            [--template-below HZ]
 
 Simulates the preset's sessions with every sensor at ``--rate``, runs the
 offline pipeline (``analyze_streams``, the live path) and pairs each event
@@ -8,7 +9,9 @@ with the nearest stroke (the truth index's 5 ms match misses strokes whose
 detector onset is further off, as at 500 Hz). Prints, for string hits: how
 many got a prediction and by which estimate method, the speed error (mean,
 RMS, relative to the true relative speed), the median reported sigma and
-the fraction within 1 sigma, and the contact-start error of the detector's
+the fraction within 1 sigma, the location error (mean, RMS; a velocity
+step's is the face-centre prior's), how many fits ended with the onset shift
+at its bound, and the contact-start error of the detector's
 onset and of onset + ``onset_shift_s`` (ms). A report, nothing is fitted.
 """
 from __future__ import annotations
@@ -19,6 +22,7 @@ from collections import Counter
 import numpy as np
 
 from racket_impact_ros.pipeline import ImpactPipeline, analyze_streams
+from racket_impact_ros.signal.detect import DetectorConfig
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
 
@@ -49,6 +53,10 @@ def report(rows: list) -> None:
     err = est / v - 1.0
     print(f'speed error: mean {100 * err.mean():+.1f} %, RMS {100 * np.sqrt(np.mean(err ** 2)):.1f} %; '
           f'sigma median {100 * np.median(sig / v):.1f} %, within 1 sigma {np.mean(np.abs(est - v) < sig):.2f}')
+    dl = 1e3 * np.array([e['estimate']['location_m'] - t['location_from_grip_end_m'] for e, t in predicted])
+    at_bound = sum('shift_at_bound' in e['flags'] for e, _ in predicted)
+    print(f'location error: mean {dl.mean():+.1f} mm, RMS {np.sqrt(np.mean(dl ** 2)):.1f} mm '
+          f'(the prior\'s for velocity steps); onset shift at its bound on {at_bound}')
     onset = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in predicted]) * 1e-6
     start = onset + 1e3 * np.array([e['estimate']['onset_shift_s'] for e, _ in predicted])
     for name, d in (('detector onset', onset), ('onset + shift', start)):
@@ -61,8 +69,11 @@ def main() -> None:
     parser.add_argument('--rate', type=float, default=500.0, help='every sensor\'s sample rate (Hz)')
     parser.add_argument('--preset', default='default_lab')
     parser.add_argument('--seeds', type=int, nargs='+', default=[7, 8, 9])
+    parser.add_argument('--template-below', type=float, default=None, metavar='HZ',
+                        help="the detector's onset_template_rate_hz (default: the pipeline's)")
     args = parser.parse_args()
-    pipeline = ImpactPipeline()
+    detector = None if args.template_below is None else DetectorConfig(onset_template_rate_hz=args.template_below)
+    pipeline = ImpactPipeline(detector_config=detector)
     rows = [row for seed in args.seeds for row in session_rows(pipeline, args.preset, seed, args.rate)]
     print(f'{args.preset} at {args.rate:g} Hz, seeds {args.seeds}')
     report(rows)

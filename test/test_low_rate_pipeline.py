@@ -1,7 +1,8 @@
 """500 Hz sensors through the offline pipeline (the live nodes run the same stages): every
 string hit gets a low-fidelity estimate from the grip's velocity step and a prediction at
 it, flagged; a 20 kHz session of the same strokes keeps the inverse fit; a grip that clips
-gets none."""
+gets none. At 3.2 kHz (a high-g MEMS accelerometer's top output rate) the onset is the kink
+fit's and the inverse fit stays off its onset-shift bound."""
 from __future__ import annotations
 
 import dataclasses
@@ -107,6 +108,23 @@ def test_20_khz_strokes_keep_the_inverse_fit(pipeline):
     events = _events(pipeline, 20000.0)
     assert len(events) == STROKES
     assert all(e['estimate']['method'] != 'velocity_step' and 'low_fidelity' not in e['flags'] for e, _ in events)
+
+
+def test_3200_hz_onsets_come_from_the_rise_and_the_fit_stays_off_its_shift_bound(pipeline):
+    """The first lobe's rise holds 3-6 samples at 3.2 kHz, enough for the kink fit. A half-sine
+    template on the held frame's first lobe, which is broader and later than the force's
+    half-sine, put these onsets 0.86-2.0 ms late, the inverse fit's onset shift (+-1 ms) then
+    ended at its bound on 5 of the 6 strokes, and two locations came 37 and 168 mm off."""
+    events = _events(pipeline, 3200.0)
+    assert sorted(t['stroke_index'] for _, t in events) == list(range(STROKES))
+    onset_ms = np.array([e['onset_ns'] - t['impact_time_ns'] for e, t in events]) * 1e-6
+    assert np.all(onset_ms < 0.5), onset_ms
+    assert abs(onset_ms.mean()) < 0.8, onset_ms
+    assert sum('shift_at_bound' in e['flags'] for e, _ in events) <= 1
+    located = [(e, t) for e, t in events if e['prediction'] is not None]
+    assert len(located) >= STROKES - 1
+    dl = np.array([e['estimate']['location_m'] - t['location_from_grip_end_m'] for e, t in located])
+    assert np.sqrt(np.mean(dl ** 2)) < 0.02, dl
 
 
 def test_a_clipping_500_hz_grip_gets_no_prediction(pipeline):

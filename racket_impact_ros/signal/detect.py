@@ -100,6 +100,7 @@ _RANGES = {
     'reorder_s': (0.0, 1.0),
     'clock_jump_s': (0.01, 1e6),
     'low_sample_rate_hz': (0.0, 1e6),
+    'onset_template_rate_hz': (0.0, 1e6),
     'flat_run': (2, 1000),
     'flat_min_mps2': (0.0, 1e6),
     'onset_fit_fraction': (0.05, 0.9),
@@ -149,6 +150,12 @@ class DetectorConfig:
     reorder_s: float = 0.01
     clock_jump_s: float = 1.0
     low_sample_rate_hz: float = 5000.0
+    #: below this rate (Hz) the onset is a half-sine template fitted to the first lobe, above it
+    #: the kink fit (``signal.onset``): the lobe's rise, about half the 4-5 ms contact, then holds
+    #: fewer than about 3 samples. The template assumes the handle's first lobe is the force's
+    #: half-sine; a held frame's lobe is broader and later (on the lab simulator at 2-4 kHz the
+    #: template's onsets came 1.1 ms late, the kink fit's within 0.45 ms on average)
+    onset_template_rate_hz: float = 1500.0
     saturation_mps2: Dict[str, float] = field(default_factory=dict)
     flat_run: int = 3
     flat_min_mps2: float = 50.0
@@ -582,7 +589,7 @@ class ImpactDetector:
         if t.shape[0] >= 6:
             est = pick_onset(t, a[:, SHOCK_AXIS], T, fs, band_low_hz=cfg.band_low_hz,
                              fit_fraction=cfg.onset_fit_fraction, search_s=cfg.onset_search_s,
-                             lookahead_s=cfg.onset_lookahead_s, low_rate_hz=cfg.low_sample_rate_hz,
+                             lookahead_s=cfg.onset_lookahead_s, low_rate_hz=cfg.onset_template_rate_hz,
                              contact_time_s=cfg.contact_time_s)
         if est is None:
             est = OnsetEstimate(T, max(2.0 / fs, cfg.onset_search_s / 2), 'trigger', 0.0, 0.0)

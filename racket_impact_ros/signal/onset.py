@@ -37,9 +37,14 @@ that is not a power law over the fitted part still leaves a shape bias.  A
 sensor's own bandwidth (anti-alias filter) adds its group delay (~1/(2 pi f_c)
 per pole).
 
-Below ``low_rate_hz`` the ramp has 0-1 samples: the fit then uses a half-sine
+Below ``low_rate_hz`` (1.5 kHz by default) the first lobe's rise, about half
+the contact, holds fewer than about 3 samples: the fit then uses a half-sine
 template of duration ``contact_time_s`` up to the first-lobe peak, and the
-uncertainty is at least 0.3 sample period.
+uncertainty is at least 0.3 sample period. The template takes the handle's
+first lobe for the force's half-sine, which a held frame's broader, later lobe
+is not: where the rise has samples enough, the kink fit is the better onset
+(on the lab simulator at 2-4 kHz: 0.4-0.7 ms RMS against the template's 1.2,
+which came 1.1 ms late).
 """
 from __future__ import annotations
 
@@ -259,7 +264,7 @@ def shape_spread_s(fits: Sequence[Tuple[float, float]], variance: float) -> floa
 
 def pick_onset(times_ns: np.ndarray, z: np.ndarray, trigger_ns: int, fs: float, *,
                band_low_hz: float = 60.0, fit_fraction: float = 0.3, search_s: float = 0.006,
-               lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 5000.0,
+               lookahead_s: float = 0.003, fit_pre_s: float = 0.002, low_rate_hz: float = 1500.0,
                contact_time_s: float = 0.0045, depart_false_rate: float = 1e-4, depart_fraction: float = 0.001,
                baseline_s: float = 0.004, precursor_s: float = 0.0025,
                powers: Sequence[float] = RAMP_POWERS) -> Optional[OnsetEstimate]:
