@@ -1,6 +1,7 @@
 """Inverse-estimate evaluation on the independent simulator's sessions.
 
     .venv/bin/python bench/inverse_eval.py [--seeds 7 8 9] [--strokes 24] [--jobs 5] [--legacy]
+                                           [--racket NAME] [--model-racket NAME|FILE]
 
 Simulates default_lab sessions (one per seed) plus one 'noisy' and one
 'consumer_imu' session (first seed, each at its sensor set's own rate), runs
@@ -22,6 +23,11 @@ frame hits (truth ``frame_hit``):
 * location error against the true location (string hits, 10 mm bins of the
   true location: n, mean and range of the error), and the widest interval of
   the face inside which no estimate fell: where the error jumps.
+
+--racket simulates another racket preset (the simulator's frame table of that name) and
+configures the pipeline with it; --model-racket configures the pipeline with another
+preset or YAML file instead (e.g. one written by ``racket-impact modes``), the simulated
+racket staying --racket's.
 
 Targets (string hits on the face): location <= 15 mm RMS, speed <= 5 % RMS.
 Nothing here is fed back into the estimator: this is a report, not a fit.
@@ -51,16 +57,18 @@ LEGACY = dict(domain='acceleration', window_pre_s=0.003, max_time_scale_deviatio
 
 def run_session(job):
     """Simulate one session and analyse it; returns per-event rows and timings."""
-    preset, seed, strokes, legacy, overrides = job
-    from racket_impact_ros.pipeline import ImpactPipeline, analyze_streams
+    preset, seed, strokes, legacy, overrides, racket, model_racket = job
+    from racket_impact_ros.config import resolve
+    from racket_impact_ros.pipeline import ImpactPipeline, PresetNames, analyze_streams
     from racket_impact_ros.signal.inverse import ImpactEstimator, make_estimator
     from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
     t0 = time.perf_counter()
-    session = simulate_session(SessionPlan.from_preset(preset, n_strokes=strokes, seed=seed))
+    session = simulate_session(SessionPlan.from_preset(preset, n_strokes=strokes, seed=seed),
+                               racket=resolve('racket', racket))
     t_sim = time.perf_counter() - t0
     t0 = time.perf_counter()
-    pipeline = ImpactPipeline()
+    pipeline = ImpactPipeline(presets=PresetNames(racket=model_racket or racket))
     if legacy:
         old = pipeline.estimator
         pipeline.estimator = ImpactEstimator(pipeline.predictor.waveforms, bounds_location_m=old.bounds_location_m,
@@ -194,6 +202,9 @@ def main():
     ap.add_argument('--jobs', type=int, default=5)
     ap.add_argument('--legacy', action='store_true', help='the estimator as it was before the robust version')
     ap.add_argument('--presets', nargs='+', default=['default_lab', 'noisy', 'consumer_imu'])
+    ap.add_argument('--racket', default='seed_graphite', help='racket preset simulated (and configured)')
+    ap.add_argument('--model-racket', default=None, help='racket preset or YAML file the pipeline is configured with '
+                                                         '(default: --racket)')
     ap.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                     help='ImpactEstimator keyword arguments (numbers) over the pipeline\'s defaults')
     ap.add_argument('--sensors', nargs='+', default=None, choices=('grip', 'wrist'),
@@ -205,11 +216,12 @@ def main():
     jobs = []
     for preset in args.presets:
         seeds = args.seeds if preset == 'default_lab' else args.seeds[:1]
-        jobs += [(preset, s, args.strokes, args.legacy, overrides) for s in seeds]
+        jobs += [(preset, s, args.strokes, args.legacy, overrides, args.racket, args.model_racket) for s in seeds]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, min(args.jobs, len(jobs)))) as pool:
         out = list(pool.map(run_session, jobs))
-    print(f'estimator: {"legacy" if args.legacy else "default"}{" with " + str(overrides) if overrides else ""}; {len(jobs)} sessions in {time.perf_counter() - t0:.0f} s; '
+    print(f'racket {args.racket} simulated, {args.model_racket or args.racket} configured; '
+          f'estimator: {"legacy" if args.legacy else "default"}{" with " + str(overrides) if overrides else ""}; {len(jobs)} sessions in {time.perf_counter() - t0:.0f} s; '
           f'estimator build {np.median([o["t_build"] for o in out]):.1f} s (median, pipeline constructor); '
           f'simulate {np.median([o["t_sim"] for o in out]):.1f} s, analyze {np.median([o["t_analyze"] for o in out]):.1f} s '
           f'per session')

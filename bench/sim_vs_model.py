@@ -8,14 +8,18 @@ predict it with the model; print contact time, e, peak force and the grip /
 wrist / elbow shock peaks side by side. Nothing is fitted: this is how far
 the two disagree.
 
-Usage: sim_vs_model.py [--rigid]
+Usage: sim_vs_model.py [--rigid] [--racket NAME]
+
+--racket: a racket preset (config/rackets.yaml) or YAML file instead of the
+seed racket, for both the simulator and the model.
 
 --rigid adds, for the hand-held racket at 30 m/s and impact points every 20 mm
 over the face, the impulse (simulated contact force integrated against the
 model's half-sine shock force) and the grip sensor's rigid-body velocity
 change per unit impulse: simulated, the grip acceleration integrated and
-averaged over 2-10 ms after the contact (one period of the held frame's first
-mode, which averages it out, before the hand pushes back); model, Eq 29's
+averaged over one period of the held frame's first mode from 2 ms after the
+contact (1.1 free periods: 2-10 ms for the seed racket; it averages the mode
+out, before the hand pushes back); model, Eq 29's
 1/(M_R + M_H) + (x_j - x_G)(x_s - x_G)/I_G. Its slope over the face is what
 the rigid part of the inverse estimate reads the location from. The wrist
 columns do the same for the wrist sensor (simulated: the forearm at the wrist
@@ -38,20 +42,25 @@ from racket_impact_ros.sim.stroke import simulate_stroke
 LOCATIONS_M = (0.45, 0.49, 0.525, 0.56, 0.60)
 RIGID_LOCATIONS_M = np.arange(0.44, 0.621, 0.02)
 RIGID_SPEED_MPS = 30.0
-#: averaging window of the simulated grip velocity after the contact ends (s)
-RIGID_WINDOW_S = (0.002, 0.010)
+#: the simulated grip velocity is averaged from this long after the contact ends (s) ...
+RIGID_WINDOW_START_S = 0.002
+#: ... over this many periods of the racket's first (free) mode, 1.1 for the hand's lowering
+#: of it: one period of the held frame's first mode (8 ms for the seed racket's 138 Hz)
+RIGID_WINDOW_PERIODS = 1.1
 SPEEDS_MPS = (15.0, 30.0)
 SHOCK_WINDOW_S = 0.05
 
 
-def model() -> Predictor:
-    """The predictor with the package's default presets."""
-    return Predictor(**{k: config.resolve(k) for k in ('racket', 'ball', 'strings', 'arm', 'layout')})
+def model(racket: str) -> Predictor:
+    """The predictor with ``racket`` and the package's other default presets."""
+    presets = {k: config.resolve(k) for k in ('ball', 'strings', 'arm', 'layout')}
+    return Predictor(racket=config.resolve('racket', racket), **presets)
 
 
-def sim_row(x: float, v: float, support: str) -> dict:
+def sim_row(racket: str, x: float, v: float, support: str) -> dict:
     """Simulated contact time, e, peak force and shock peaks (|max| over 50 ms)."""
-    stroke = simulate_stroke(location_m=x, ball_speed_mps=v, config='free' if support == 'free' else 'hand')
+    stroke = simulate_stroke(location_m=x, ball_speed_mps=v, racket=racket,
+                             config='free' if support == 'free' else 'hand')
     contact = stroke.contact
     peaks = {}
     in_window = stroke.response_t <= SHOCK_WINDOW_S
@@ -71,13 +80,14 @@ def model_row(predictor: Predictor, x: float, v: float, support: str) -> dict:
             'grip': p.grip_peak_accel_mps2, 'wrist': p.wrist_peak_accel_mps2, 'elbow': p.elbow_peak_accel_mps2}
 
 
-def rigid_row(predictor: Predictor, x: float, v: float) -> dict:
+def rigid_row(predictor: Predictor, racket: str, x: float, v: float) -> dict:
     """Impulse (N s) and grip velocity change per impulse (m/s per N s), simulated and modelled."""
-    stroke = simulate_stroke(location_m=x, ball_speed_mps=v, config='hand')
+    stroke = simulate_stroke(location_m=x, ball_speed_mps=v, racket=racket, config='hand')
     contact = stroke.contact
     impulse = float(np.trapezoid(contact.force, contact.t))
     t = stroke.response_t
-    after = (t >= contact.t[-1] + RIGID_WINDOW_S[0]) & (t < contact.t[-1] + RIGID_WINDOW_S[1])
+    start = contact.t[-1] + RIGID_WINDOW_START_S
+    after = (t >= start) & (t < start + RIGID_WINDOW_PERIODS / predictor.racket.mode_frequency_hz[0])
 
     def per_impulse(channel: str) -> float:
         """The channel's velocity (its acceleration integrated) averaged in the window, per N s."""
@@ -98,9 +108,9 @@ def zero_crossing_m(x: np.ndarray, y: np.ndarray) -> float:
     return float(-intercept / slope)
 
 
-def print_rigid(predictor: Predictor) -> None:
+def print_rigid(predictor: Predictor, racket: str) -> None:
     """The --rigid table and the slopes of grip velocity per impulse over the face."""
-    rows = [rigid_row(predictor, float(x), RIGID_SPEED_MPS) for x in RIGID_LOCATIONS_M]
+    rows = [rigid_row(predictor, racket, float(x), RIGID_SPEED_MPS) for x in RIGID_LOCATIONS_M]
     print('\n| x (mm) | impulse sim / model (N s) | grip velocity per impulse sim / model (m/s per N s) '
           '| wrist velocity per impulse sim / model |')
     print('|---|---|---|---|')
@@ -123,8 +133,9 @@ def main() -> None:
     """Print the comparison tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rigid', action='store_true', help='also the impulse and grip rigid-velocity table')
+    parser.add_argument('--racket', default=config.DEFAULTS['racket'], help='racket preset name or YAML file')
     args = parser.parse_args()
-    predictor = model()
+    predictor = model(args.racket)
     print('| support | x (mm) | v (m/s) | T_c sim / model (ms) | e sim / model | F_peak sim / model (N) '
           '| grip peak sim / model (m/s^2) | wrist peak sim / model | elbow peak sim / model |')
     print('|---|---|---|---|---|---|---|---|---|')
@@ -132,7 +143,7 @@ def main() -> None:
     for support in ('free', 'hand'):
         for x in LOCATIONS_M:
             for v in SPEEDS_MPS:
-                s, m = sim_row(x, v, support), model_row(predictor, x, v, support)
+                s, m = sim_row(args.racket, x, v, support), model_row(predictor, x, v, support)
                 for key in ratios:
                     if support == 'hand' or key in ('contact_time_s', 'e', 'peak_force_n'):
                         ratios[key].append(m[key] / s[key])
@@ -148,7 +159,7 @@ def main() -> None:
         values = np.asarray(values)
         print(f'| {key} | {np.median(values):.2f} | {values.min():.2f} | {values.max():.2f} |')
     if args.rigid:
-        print_rigid(predictor)
+        print_rigid(predictor, args.racket)
 
 
 if __name__ == '__main__':

@@ -19,7 +19,7 @@ from racket_impact_ros.bag.reader import BagError  # noqa: E402
 from racket_impact_ros.config import ConfigError  # noqa: E402
 from racket_impact_ros.errors import UserError  # noqa: E402
 
-COMMANDS = ('predict', 'map', 'simulate', 'info', 'live', 'replay', 'analyze')
+COMMANDS = ('predict', 'map', 'simulate', 'info', 'live', 'replay', 'analyze', 'modes')
 
 
 def build_parser() -> argparse.ArgumentParser:

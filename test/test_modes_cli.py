@@ -1,0 +1,83 @@
+"""``racket-impact modes`` on a simulated tap-test bag: the modes it prints, against the
+records' own averaged spectrum, and the racket preset it writes, read back by the predictor."""
+import json
+
+import numpy as np
+import pytest
+
+from racket_impact_ros import cli
+from racket_impact_ros.bag.writer import write_session_bag
+from racket_impact_ros.config import resolve
+from racket_impact_ros.model.predictor import Predictor
+from racket_impact_ros.signal.modal_id import tap_records
+from racket_impact_ros.sim.session import SessionPlan, simulate_session
+
+RACKET = 'wood_1980s'
+
+
+@pytest.fixture(scope='module')
+def tap_session():
+    return simulate_session(SessionPlan.from_preset('tap_test', seed=4, n_strokes=6), racket=resolve('racket', RACKET))
+
+
+@pytest.fixture(scope='module')
+def tap_bag(tap_session, tmp_path_factory):
+    return write_session_bag(tap_session, tmp_path_factory.mktemp('tap') / 'bag', 'mcap')
+
+
+def _modes(capsys, *args):
+    rc = cli.main(['modes', *map(str, args)])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_every_mode_sits_on_a_peak_of_the_records_spectrum(tap_bag, tap_session, capsys):
+    """The periodogram of the same records (a different estimator: their summed, zero-padded
+    power spectra) peaks within 1 % of every identified frequency, inside a +-10 % window."""
+    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--json')
+    assert rc == 0, err
+    result = json.loads(out)
+    assert result['impacts_detected'] == 6 and result['records_used'] == 6
+    modes = result['modes']
+    assert len(modes) == 3 and all(40.0 < m['frequency_hz'] < 1500.0 for m in modes)
+    assert [m['frequency_hz'] for m in modes] == sorted(m['frequency_hz'] for m in modes)
+    grip = tap_session.streams['grip']
+    onsets = [t['impact_time_ns'] for t in tap_session.truth]
+    records, rate, _ = tap_records(grip.times_ns, grip.accel[:, 2].astype(float), onsets)
+    nfft = 16 * records[0].shape[0]
+    power = sum(np.abs(np.fft.rfft(r * np.hanning(r.shape[0]), nfft)) ** 2 for r in records)
+    freqs = np.fft.rfftfreq(nfft, 1.0 / rate)
+    for mode in modes:
+        f = mode['frequency_hz']
+        window = (freqs > 0.9 * f) & (freqs < 1.1 * f)
+        peak_hz = float(freqs[window][np.argmax(power[window])])
+        assert peak_hz == pytest.approx(f, rel=0.01), (f, peak_hz)
+        assert 0.0 < mode['damping_ratio'] < 0.3 and mode['records_seen'] >= 4
+
+
+def test_the_written_preset_carries_the_modes_into_the_predictor(tap_bag, tmp_path, capsys):
+    out_file = tmp_path / 'racket.yaml'
+    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--write-racket', out_file)
+    assert rc == 0, err
+    printed = [float(line.split()[2]) for line in out.splitlines() if line.strip().startswith('mode ')]
+    written = resolve('racket', str(out_file))
+    base = resolve('racket', RACKET)
+    assert written.name == RACKET and written.mass_kg == base.mass_kg
+    assert written.mode_frequency_hz == pytest.approx(printed, abs=0.06)
+    assert written.mode_frequency_hz != pytest.approx(base.mode_frequency_hz, abs=1.0)
+    # hand-held test: the preset holds modal-test damping, the predictor's held damping is 2.5 x it
+    predictor = Predictor(racket=written, ball=resolve('ball'), strings=resolve('strings'), arm=resolve('arm'),
+                          layout=resolve('layout'))
+    prediction = predictor.predict(ball_speed_in_mps=20.0, racket_speed_mps=10.0, location_m=0.52, support='hand',
+                                   waveforms=False)
+    held = [m['grip_damping_ratio'] for m in prediction.modes]
+    identified = json.loads(_modes(capsys, tap_bag, '--racket', RACKET, '--json')[1])['modes']
+    assert held == pytest.approx([m['damping_ratio'] for m in identified], rel=1e-3)
+
+
+@pytest.mark.parametrize('args, pattern', [(('--modes', '0'), '--modes = 0'),
+                                           (('--band', '500', '100'), '--band = 500 100'),
+                                           (('--length', '0.001'), '--length = 0.001')])
+def test_bad_options_give_one_line(tap_bag, capsys, args, pattern):
+    rc, out, err = _modes(capsys, tap_bag, *args)
+    assert rc == 2 and out == '' and len(err.strip().splitlines()) == 1 and pattern in err, err
