@@ -27,6 +27,7 @@ import yaml
 from racket_impact_ros.bag.reader import open_bag
 from racket_impact_ros.commands.common import add_map_argument, add_preset_arguments, mapping_from, presets_from
 from racket_impact_ros.errors import UserError
+from racket_impact_ros.model.properties import Racket
 from racket_impact_ros.pipeline import ImpactPipeline
 from racket_impact_ros.signal.detect import detect_offline
 from racket_impact_ros.signal.modal_id import IdentifiedMode, identify_modes, tap_records
@@ -75,7 +76,7 @@ def _mode_dict(mode: IdentifiedMode) -> Dict[str, float]:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}
 
 
-def racket_preset_yaml(racket, modes: List[IdentifiedMode], damping_factor: float) -> str:
+def racket_preset_yaml(racket: Racket, modes: List[IdentifiedMode], damping_factor: float) -> str:
     """The racket preset (a ``Racket``) with the modes' frequencies (Hz) and damping ratios
     divided by ``damping_factor``, as a ROS 2 parameter YAML file's text."""
     fields = {f.name: getattr(racket, f.name) for f in dataclasses.fields(racket) if f.name != 'name'}
