@@ -32,6 +32,7 @@ from racket_impact_ros.pipeline import ImpactPipeline
 from racket_impact_ros.signal.detect import detect_offline
 from racket_impact_ros.signal.modal_id import IdentifiedMode, identify_modes, tap_records
 from racket_impact_ros.signal.orientation import racket_from_sensor
+from racket_impact_ros.signal.stamp_delay import in_ns
 from racket_impact_ros.streams import SENSORS
 
 
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     stream = streams[args.sensor]
     axis = pipeline.detector_config.shock_axes.get(args.sensor, '+z')
     index, sign = racket_from_sensor(axis)
-    delay_ns = int(round(pipeline.detector_config.stamp_delays_s.get(args.sensor, 0.0) * 1e9))
+    delay_ns = in_ns(pipeline.detector_config.stamp_delays_s).get(args.sensor, 0)
     shock = stream.accel[:, index[2]].astype(np.float64) * float(sign[2])
     records, rate, skipped = tap_records(stream.times_ns - delay_ns, shock, onsets, start_s=args.start,
                                          length_s=args.length, band_hz=tuple(args.band))
