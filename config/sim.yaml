@@ -12,7 +12,7 @@
 #   sensor_sets:  lab           - 20 kHz, +-1000 g grip / +-200 g arm, low noise, skin-mounted arm sensors
 #                 noisy         - 20 kHz, high noise, +-50 g range (big hits saturate), 12 bit, dropouts
 #                 consumer_imu  - 1 kHz MEMS IMU: +-16 g, 400 Hz DLPF, 16 bit, timing jitter, rare dropouts
-#   sessions:     default_lab, noisy, consumer_imu, tap_test
+#   sessions:     default_lab, noisy, consumer_imu, tap_test (held), modal_test (freely suspended)
 /**:
   ros__parameters:
     sim:
@@ -164,7 +164,7 @@
           sensor_set: consumer_imu
           n_strokes: 24
         tap_test:
-          description: "Slow, centred impacts (no swing) for modal identification"
+          description: "Slow, centred impacts (no swing) on the racket held in the hand, for modal identification"
           sensor_set: lab
           n_strokes: 10
           ball_speed_mean_mps: 5.0
@@ -172,5 +172,17 @@
           racket_angular_velocity_mean_radps: 0.0
           racket_angular_velocity_sd_radps: 0.0
           location_sd_m: 0.02
+          lateral_sd_m: 0.01
+          frame_hit_fraction: 0.0
+        modal_test:
+          description: "The paper's modal test: the racket freely suspended, slow impacts spread over the face"
+          sensor_set: lab
+          support: free
+          n_strokes: 10
+          ball_speed_mean_mps: 5.0
+          ball_speed_sd_mps: 0.5
+          racket_angular_velocity_mean_radps: 0.0
+          racket_angular_velocity_sd_radps: 0.0
+          location_sd_m: 0.05
           lateral_sd_m: 0.01
           frame_hit_fraction: 0.0

@@ -1,5 +1,6 @@
-"""``racket-impact modes`` on a simulated tap-test bag: the modes it prints, against the
-records' own averaged spectrum, and the racket preset it writes, read back by the predictor."""
+"""``racket-impact modes`` on simulated tap-test bags: the modes it prints, against the records'
+own averaged spectrum (held racket) and against the finite-element eigenvalues of the simulated
+frame (freely suspended), and the racket preset it writes, read back by the predictor."""
 import json
 
 import numpy as np
@@ -10,6 +11,7 @@ from racket_impact_ros.bag.writer import write_session_bag
 from racket_impact_ros.config import resolve
 from racket_impact_ros.model.predictor import Predictor
 from racket_impact_ros.signal.modal_id import tap_records
+from racket_impact_ros.sim import load_sim_parameters, sim_frame
 from racket_impact_ros.sim.session import SessionPlan, simulate_session
 
 RACKET = 'wood_1980s'
@@ -81,3 +83,38 @@ def test_the_written_preset_carries_the_modes_into_the_predictor(tap_bag, tmp_pa
 def test_bad_options_give_one_line(tap_bag, capsys, args, pattern):
     rc, out, err = _modes(capsys, tap_bag, *args)
     assert rc == 2 and out == '' and len(err.strip().splitlines()) == 1 and pattern in err, err
+
+
+@pytest.fixture(scope='module')
+def modal_bag(tmp_path_factory):
+    """The paper's modal test: the seed racket freely suspended, slow impacts over the face."""
+    session = simulate_session(SessionPlan.from_preset('modal_test', seed=2))
+    return write_session_bag(session, tmp_path_factory.mktemp('modal') / 'bag', 'mcap')
+
+
+def test_a_free_modal_test_gives_the_frames_eigenvalues(modal_bag, tmp_path, capsys):
+    """Through the detector and the lab sensor model (noise, 10 kHz bandwidth, 16 bit), the
+    identified modes of the freely suspended racket against the eigenvalues of the simulator's
+    finite-element beam (the generalised eigenproblem of its stiffness and mass: another
+    computation than the time integration that made the bag), and the damping against the frame
+    model's stated ratio; written to the preset as identified (modal-test damping)."""
+    racket = resolve('racket')
+    eigen_hz = sim_frame(racket).bending_modes()[0][2:5]
+    damping = load_sim_parameters().frame_for(racket.name).bending_damping_ratio
+    out_file = tmp_path / 'racket.yaml'
+    rc, out, err = _modes(capsys, modal_bag, '--support', 'free', '--json', '--write-racket', out_file)
+    assert rc == 0, err
+    modes = json.loads(out)['modes']
+    assert [m['frequency_hz'] for m in modes] == pytest.approx(list(eigen_hz), rel=0.015)
+    # the third mode, weakest at the grip, is the least sure (seeds 1-5: 0.0061-0.0072 against 0.006)
+    assert [m['damping_ratio'] for m in modes[:2]] == pytest.approx([damping] * 2, rel=0.25)
+    assert damping / 1.5 < modes[2]['damping_ratio'] < 1.5 * damping
+    written = resolve('racket', str(out_file))
+    assert written.mode_damping_ratio == pytest.approx([m['damping_ratio'] for m in modes], abs=1e-5)
+
+
+def test_a_free_racket_is_not_swung():
+    with pytest.raises(ValueError, match='not swung'):
+        simulate_session(SessionPlan.from_preset('modal_test', n_strokes=1, racket_angular_velocity_mean_radps=5.0))
+    with pytest.raises(ValueError, match="'hand' or 'free'"):
+        simulate_session(SessionPlan.from_preset('modal_test', n_strokes=1, support='clamped'))

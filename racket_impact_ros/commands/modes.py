@@ -35,6 +35,11 @@ from racket_impact_ros.signal.orientation import racket_from_sensor
 from racket_impact_ros.signal.stamp_delay import in_ns
 from racket_impact_ros.streams import SENSORS
 
+#: record length (s) by support: a held racket's modes (2-5 % damping) have rung down in about
+#: 0.1 s; a freely suspended one's (0.5 %) ring for a second, and a 0.12 s record leaves their
+#: damping uncertain by about 20 %
+DEFAULT_LENGTH_S = {'hand': 0.12, 'free': 0.5}
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``modes`` sub-command."""
@@ -47,7 +52,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help='frequency band (Hz) the modes are sought in (default 40 1500)')
     p.add_argument('--start', type=float, default=0.008,
                    help='record start after each onset (s; after the ball has left the strings, default 0.008)')
-    p.add_argument('--length', type=float, default=0.12, help='record length (s, default 0.12)')
+    p.add_argument('--length', type=float, default=None,
+                   help='record length (s; default 0.12 held, 0.5 freely suspended, whose lighter damping '
+                        'rings for longer)')
     p.add_argument('--support', choices=('free', 'hand'), default='hand',
                    help='how the racket was supported during the test (default hand)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
@@ -59,7 +66,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
-    """UserError for out-of-range options, naming the option."""
+    """UserError for out-of-range options, naming the option; fills the support's default length."""
+    if args.length is None:
+        args.length = DEFAULT_LENGTH_S[args.support]
     if not 1 <= args.modes <= 10:
         raise UserError(f'--modes = {args.modes}: must be in [1, 10]')
     lo, hi = args.band

@@ -17,8 +17,9 @@ the span of the vectors (z_k^i)_i, z_k = exp(s_k dt), so the signal subspace U o
 z_k. The subspace is taken larger than twice the modes wanted (noise and the hand's slow
 push-back take the extra dimensions); the amplitudes then follow by linear least squares on
 every record, and the modes kept are the under-damped ones in the band that carry the most
-energy, no two closer than the records' frequency resolution (1 / their duration: the
-surplus dimensions may split a strong mode into two nearby poles). Each record is also identified alone with the same order, so a mode's frequency and
+energy, no two closer than the records' frequency resolution (1 / their duration) or 2 % of
+their frequency (the surplus dimensions, or a slow modulation of the ringing, may split a
+strong mode into two nearby poles). Each record is also identified alone with the same order, so a mode's frequency and
 damping have a scatter over the records (their standard deviation), which is reported.
 
 Preparation (``prepare_record``): the shock axis from ``start_s`` after the onset (the ball
@@ -43,6 +44,10 @@ ORDER_PER_MODE = 2
 ORDER_MARGIN = 6
 #: A per-record pole is the same mode when its frequency is within this fraction.
 MATCH_FRACTION = 0.05
+#: Poles closer than this fraction of their frequency (or than the records' resolution) are one
+#: mode: a racket's frame modes lie tens of % apart, and a slow modulation of the ringing (the
+#: suspension's pendulum motion, a hand) splits one into poles a hertz or two apart.
+SAME_MODE_FRACTION = 0.02
 
 
 @dataclass(frozen=True)
@@ -121,8 +126,9 @@ def _modes_in_band(z: np.ndarray, amplitudes: np.ndarray, fs_hz: float, band_hz:
                    n_modes: int, resolution_hz: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(frequency Hz, damping, RMS amplitude m/s^2) of the at most ``n_modes`` under-damped
     upper-half-plane poles in the band with the largest energy over the records, by frequency.
-    A pole within ``resolution_hz`` of a stronger one taken is not a mode of its own (the
-    surplus subspace dimensions split a strong mode in two): it is dropped."""
+    A pole within ``resolution_hz`` or ``SAME_MODE_FRACTION`` of a stronger one taken is not a
+    mode of its own (surplus subspace dimensions or a slow modulation split a strong mode in
+    two): it is dropped."""
     f, zeta = pole_modes(z, fs_hz)
     keep = (z.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1]) & (zeta > 0) & (zeta < MAX_DAMPING_RATIO)
     if not keep.any():
@@ -135,7 +141,7 @@ def _modes_in_band(z: np.ndarray, amplitudes: np.ndarray, fs_hz: float, band_hz:
     for j in np.argsort(energy)[::-1]:
         if len(taken) == n_modes:
             break
-        if all(abs(f[j] - f[k]) > resolution_hz for k in taken):
+        if all(abs(f[j] - f[k]) > max(resolution_hz, SAME_MODE_FRACTION * f[k]) for k in taken):
             taken.append(int(j))
     order = np.array(sorted(taken, key=lambda j: f[j]), dtype=int)
     return f[order], zeta[order], amp[order]

@@ -181,6 +181,8 @@ class SessionPreset:
     frame_hit_fraction: float = quantity('1', 0.0, 1.0, default=0.05)
     string_tension_lb: float = quantity('lbf', 30.0, 65.0, default=60.0)
     string_tension_sd_lb: float = quantity('lbf', 0.0, 10.0, default=0.0)
+    #: 'hand': held by the simulated hand and arm; 'free': freely suspended (modal test)
+    support: str = choice(('hand', 'free'), default='hand')
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,10 @@ class SessionPlan:
     (about the shoulder) normal; impact point normal around the face centre
     (+ location_offset_m), resampled inside the strung face; a fraction of
     strokes hit the rim instead; tension normal. sample_rate_hz None = the
-    sensor set's rate.
+    sensor set's rate. support: 'hand' (held by the simulated hand and arm) or
+    'free' (freely suspended, the paper's modal test: no arm, no swing, so the
+    racket's angular velocity must be 0; the wrist and elbow sensors then
+    record only their noise, bias and gravity).
     """
 
     n_strokes: int = 24
@@ -65,6 +68,7 @@ class SessionPlan:
     sensor_set: Union[str, SensorSet] = 'lab'
     start_ns: int = 0
     strokes: Optional[List[dict]] = None  # explicit strokes (keys of StrokeSpec) instead of random draws
+    support: str = 'hand'
 
     @classmethod
     def from_preset(cls, name: str = 'default_lab', params: Optional[SimParameters] = None,
@@ -160,6 +164,16 @@ class SessionChunk:
     truth: List[dict]
 
 
+def _check_support(plan: SessionPlan) -> None:
+    """ValueError for a support other than 'hand' / 'free', or a swung free racket."""
+    if plan.support not in ('hand', 'free'):
+        raise ValueError(f"support = {plan.support!r}: must be 'hand' or 'free'")
+    if plan.support == 'free' and (plan.racket_angular_velocity_mean_radps or plan.racket_angular_velocity_sd_radps):
+        raise ValueError('support = free: a freely suspended racket is not swung (racket angular velocity '
+                         f'{plan.racket_angular_velocity_mean_radps} +- {plan.racket_angular_velocity_sd_radps} '
+                         'rad/s must be 0)')
+
+
 class SessionEngine:
     """Lazily simulated session; samples of any index range on demand."""
 
@@ -176,6 +190,7 @@ class SessionEngine:
         self.sensor_set: SensorSet = (plan.sensor_set if isinstance(plan.sensor_set, SensorSet)
                                       else self.params.sensor_set(plan.sensor_set))
         self.fs = float(plan.sample_rate_hz or self.sensor_set.sample_rate_hz)
+        _check_support(plan)
         if not 500.0 <= self.fs <= 50000.0:
             raise ValueError(f'sample_rate_hz = {self.fs}: out of range [500, 50000] Hz')
         self.models = {s: getattr(self.sensor_set, s) for s in SENSORS}
@@ -229,7 +244,7 @@ class SessionEngine:
         grip_model = self.models['grip']
         res = simulate_stroke(spec.location_m, spec.lateral_m, spec.ball_speed_mps, self.racket_speed(spec),
                               spec.tension_lb, racket=self.racket, ball=self.ball, strings=self.strings,
-                              arm=self.arm, layout=self.layout, config='hand', params=self.params,
+                              arm=self.arm, layout=self.layout, config=self.plan.support, params=self.params,
                               mount_height_m=grip_model.mount_height_m)
         rate = res.response_rate_hz
         n_pre = int(round(self._pre_s * rate))
@@ -238,7 +253,8 @@ class SessionEngine:
         for sensor in SENSORS:
             raw = np.zeros((n, 3))
             for axis, channel in _AXES[sensor].items():
-                raw[n_pre:, axis] = res.response[channel]
+                if channel in res.response:     # a freely suspended racket has no arm sensors
+                    raw[n_pre:, axis] = res.response[channel]
             clean[sensor] = zero_phase(raw, self._aa)
             meas[sensor] = zero_phase(sensor_dynamics(raw, self.models[sensor], rate), self._aa)
         sig = _StrokeSignals(spec, res, spec.impact_time_s - n_pre / rate, rate, clean, meas,
