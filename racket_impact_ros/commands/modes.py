@@ -2,14 +2,17 @@
 
 Detects the impacts in the bag with the pipeline's detector (the layout's shock axes and
 stamp delays applied), takes one sensor's shock axis (the grip by default) from
-``--start`` after each onset for ``--length`` seconds, and identifies the frequencies and
+``--start`` after each onset for ``--length`` seconds (0.12 s held, 0.5 s freely suspended
+by default), and identifies the frequencies and
 damping ratios the records share (``racket_impact_ros.signal.modal_id``). Prints one line
 per mode with its scatter over the impacts (``--json``: one object). ``--write-racket FILE``
 writes a racket preset: the ``--racket`` preset with ``mode_frequency_hz`` and
 ``mode_damping_ratio`` replaced, ready for ``--racket FILE`` in every other command. The
 presets hold modal-test (freely suspended) damping, which the predictor multiplies by the
 layout's ``hand_held_damping_factor`` for a held racket; with ``--support hand`` (the racket
-was held during the test) the damping written is the identified one divided by that factor.
+was held during the test) the damping written is the identified one divided by that factor,
+and the frequencies are the held racket's, not the modal-test ones a preset stands for:
+prefer a freely suspended test (``--support free``) for a preset.
 """
 from __future__ import annotations
 
