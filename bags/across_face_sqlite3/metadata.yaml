@@ -10,23 +10,23 @@ rosbag2_bagfile_information:
       17.0, "racket_angular_velocity_sd_radps": 2.5, "sample_rate_hz": null, "seed":
       12, "sensor_set": "lab", "spacing_max_s": 1.1, "spacing_min_s": 0.9, "start_ns":
       0, "string_tension_lb": 60.0, "string_tension_sd_lb": 0.0, "strokes": null,
-      "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz": 20000.0, "sensor_bias_mps2":
-      {"elbow": [0.04467344998272735, -0.0007325336176345278, -0.012651188715485262],
-      "grip": [-0.0765141008018136, -0.025411128436791094, -0.059623264596298686],
-      "wrist": [0.039715270234915556, -0.02627132595138376, -0.06078101273523856]},
-      "sensor_models": {"elbow": {"adc_bits": 16.0, "bandwidth_hz": 5000.0, "bias_sigma_mps2":
-      0.05, "dropout_mean_samples": 20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns":
-      200.0, "mount_damping_ratio": 0.4, "mount_frequency_hz": 300.0, "mount_height_m":
-      0.0, "noise_density_mps2_per_rthz": 0.002, "range_g": 200.0}, "grip": {"adc_bits":
-      16.0, "bandwidth_hz": 10000.0, "bias_sigma_mps2": 0.05, "dropout_mean_samples":
-      20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns": 200.0, "mount_damping_ratio":
-      0.3, "mount_frequency_hz": 0.0, "mount_height_m": 0.015, "noise_density_mps2_per_rthz":
-      0.002, "range_g": 1000.0}, "wrist": {"adc_bits": 16.0, "bandwidth_hz": 5000.0,
-      "bias_sigma_mps2": 0.05, "dropout_mean_samples": 20.0, "dropout_rate_per_s":
+      "support": "hand", "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz":
+      20000.0, "sensor_bias_mps2": {"elbow": [0.04467344998272735, -0.0007325336176345278,
+      -0.012651188715485262], "grip": [-0.0765141008018136, -0.025411128436791094,
+      -0.059623264596298686], "wrist": [0.039715270234915556, -0.02627132595138376,
+      -0.06078101273523856]}, "sensor_models": {"elbow": {"adc_bits": 16.0, "bandwidth_hz":
+      5000.0, "bias_sigma_mps2": 0.05, "dropout_mean_samples": 20.0, "dropout_rate_per_s":
       0.0, "jitter_rms_ns": 200.0, "mount_damping_ratio": 0.4, "mount_frequency_hz":
-      400.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz": 0.002, "range_g":
-      200.0}}, "simulator": "racket_impact_ros.sim", "start_ns": 0, "strings": "nylon",
-      "version": 1}'
+      300.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz": 0.002, "range_g":
+      200.0}, "grip": {"adc_bits": 16.0, "bandwidth_hz": 10000.0, "bias_sigma_mps2":
+      0.05, "dropout_mean_samples": 20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns":
+      200.0, "mount_damping_ratio": 0.3, "mount_frequency_hz": 0.0, "mount_height_m":
+      0.015, "noise_density_mps2_per_rthz": 0.002, "range_g": 1000.0}, "wrist": {"adc_bits":
+      16.0, "bandwidth_hz": 5000.0, "bias_sigma_mps2": 0.05, "dropout_mean_samples":
+      20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns": 200.0, "mount_damping_ratio":
+      0.4, "mount_frequency_hz": 400.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz":
+      0.002, "range_g": 200.0}}, "simulator": "racket_impact_ros.sim", "start_ns":
+      0, "strings": "nylon", "version": 1}'
   duration:
     nanoseconds: 4467450000
   files:

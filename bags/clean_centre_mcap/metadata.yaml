@@ -10,14 +10,14 @@ rosbag2_bagfile_information:
       17.0, "racket_angular_velocity_sd_radps": 2.5, "sample_rate_hz": null, "seed":
       11, "sensor_set": "lab", "spacing_max_s": 1.1, "spacing_min_s": 0.9, "start_ns":
       0, "string_tension_lb": 60.0, "string_tension_sd_lb": 0.0, "strokes": null,
-      "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz": 20000.0, "sensor_bias_mps2":
-      {"elbow": [0.03674897938523172, 0.060918380005797496, 0.1230942885532454], "grip":
-      [-0.07792816317723208, 0.048202526329800516, -0.0073368447056746736], "wrist":
-      [-0.048455351443596896, -0.009347946862614732, 0.03966925455457502]}, "sensor_models":
-      {"elbow": {"adc_bits": 16.0, "bandwidth_hz": 5000.0, "bias_sigma_mps2": 0.05,
-      "dropout_mean_samples": 20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns": 200.0,
-      "mount_damping_ratio": 0.4, "mount_frequency_hz": 300.0, "mount_height_m": 0.0,
-      "noise_density_mps2_per_rthz": 0.002, "range_g": 200.0}, "grip": {"adc_bits":
+      "support": "hand", "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz":
+      20000.0, "sensor_bias_mps2": {"elbow": [0.03674897938523172, 0.060918380005797496,
+      0.1230942885532454], "grip": [-0.07792816317723208, 0.048202526329800516, -0.0073368447056746736],
+      "wrist": [-0.048455351443596896, -0.009347946862614732, 0.03966925455457502]},
+      "sensor_models": {"elbow": {"adc_bits": 16.0, "bandwidth_hz": 5000.0, "bias_sigma_mps2":
+      0.05, "dropout_mean_samples": 20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns":
+      200.0, "mount_damping_ratio": 0.4, "mount_frequency_hz": 300.0, "mount_height_m":
+      0.0, "noise_density_mps2_per_rthz": 0.002, "range_g": 200.0}, "grip": {"adc_bits":
       16.0, "bandwidth_hz": 10000.0, "bias_sigma_mps2": 0.05, "dropout_mean_samples":
       20.0, "dropout_rate_per_s": 0.0, "jitter_rms_ns": 200.0, "mount_damping_ratio":
       0.3, "mount_frequency_hz": 0.0, "mount_height_m": 0.015, "noise_density_mps2_per_rthz":

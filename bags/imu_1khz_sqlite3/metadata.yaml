@@ -10,10 +10,10 @@ rosbag2_bagfile_information:
       17.0, "racket_angular_velocity_sd_radps": 2.5, "sample_rate_hz": 1000.0, "seed":
       14, "sensor_set": "consumer_imu", "spacing_max_s": 1.1, "spacing_min_s": 0.9,
       "start_ns": 0, "string_tension_lb": 60.0, "string_tension_sd_lb": 0.0, "strokes":
-      null, "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz": 1000.0, "sensor_bias_mps2":
-      {"elbow": [-0.1479618465109434, 0.47894691687022845, -0.09209088440906461],
-      "grip": [0.3484125402204554, 0.2546751357494058, -0.6137746527542641], "wrist":
-      [0.101906546850708, 0.1074591752942825, 0.034214740458333975]}, "sensor_models":
+      null, "support": "hand", "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz":
+      1000.0, "sensor_bias_mps2": {"elbow": [-0.1479618465109434, 0.47894691687022845,
+      -0.09209088440906461], "grip": [0.3484125402204554, 0.2546751357494058, -0.6137746527542641],
+      "wrist": [0.101906546850708, 0.1074591752942825, 0.034214740458333975]}, "sensor_models":
       {"elbow": {"adc_bits": 16.0, "bandwidth_hz": 400.0, "bias_sigma_mps2": 0.3,
       "dropout_mean_samples": 5.0, "dropout_rate_per_s": 0.05, "jitter_rms_ns": 20000.0,
       "mount_damping_ratio": 0.4, "mount_frequency_hz": 250.0, "mount_height_m": 0.0,

@@ -10,22 +10,23 @@ rosbag2_bagfile_information:
       20.0, "racket_angular_velocity_sd_radps": 2.5, "sample_rate_hz": null, "seed":
       13, "sensor_set": "noisy", "spacing_max_s": 1.1, "spacing_min_s": 0.9, "start_ns":
       0, "string_tension_lb": 60.0, "string_tension_sd_lb": 0.0, "strokes": null,
-      "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz": 20000.0, "sensor_bias_mps2":
-      {"elbow": [-0.37034827335923154, -0.82973033276407, -0.8742992386907846], "grip":
-      [1.3658338066144446, -0.08525385865316355, -0.31496616440589487], "wrist": [0.12320953987737909,
-      -0.24299838430295423, 0.006654790867906866]}, "sensor_models": {"elbow": {"adc_bits":
-      12.0, "bandwidth_hz": 4000.0, "bias_sigma_mps2": 0.5, "dropout_mean_samples":
-      60.0, "dropout_rate_per_s": 0.5, "jitter_rms_ns": 2000.0, "mount_damping_ratio":
-      0.3, "mount_frequency_hz": 200.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz":
-      0.05, "range_g": 20.0}, "grip": {"adc_bits": 12.0, "bandwidth_hz": 8000.0, "bias_sigma_mps2":
+      "support": "hand", "tail_s": 0.6}, "racket": "seed_graphite", "sample_rate_hz":
+      20000.0, "sensor_bias_mps2": {"elbow": [-0.37034827335923154, -0.82973033276407,
+      -0.8742992386907846], "grip": [1.3658338066144446, -0.08525385865316355, -0.31496616440589487],
+      "wrist": [0.12320953987737909, -0.24299838430295423, 0.006654790867906866]},
+      "sensor_models": {"elbow": {"adc_bits": 12.0, "bandwidth_hz": 4000.0, "bias_sigma_mps2":
       0.5, "dropout_mean_samples": 60.0, "dropout_rate_per_s": 0.5, "jitter_rms_ns":
-      2000.0, "mount_damping_ratio": 0.3, "mount_frequency_hz": 0.0, "mount_height_m":
-      0.015, "noise_density_mps2_per_rthz": 0.05, "range_g": 50.0}, "wrist": {"adc_bits":
-      12.0, "bandwidth_hz": 4000.0, "bias_sigma_mps2": 0.5, "dropout_mean_samples":
+      2000.0, "mount_damping_ratio": 0.3, "mount_frequency_hz": 200.0, "mount_height_m":
+      0.0, "noise_density_mps2_per_rthz": 0.05, "range_g": 20.0}, "grip": {"adc_bits":
+      12.0, "bandwidth_hz": 8000.0, "bias_sigma_mps2": 0.5, "dropout_mean_samples":
       60.0, "dropout_rate_per_s": 0.5, "jitter_rms_ns": 2000.0, "mount_damping_ratio":
-      0.3, "mount_frequency_hz": 250.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz":
-      0.05, "range_g": 30.0}}, "simulator": "racket_impact_ros.sim", "start_ns": 0,
-      "strings": "nylon", "version": 1}'
+      0.3, "mount_frequency_hz": 0.0, "mount_height_m": 0.015, "noise_density_mps2_per_rthz":
+      0.05, "range_g": 50.0}, "wrist": {"adc_bits": 12.0, "bandwidth_hz": 4000.0,
+      "bias_sigma_mps2": 0.5, "dropout_mean_samples": 60.0, "dropout_rate_per_s":
+      0.5, "jitter_rms_ns": 2000.0, "mount_damping_ratio": 0.3, "mount_frequency_hz":
+      250.0, "mount_height_m": 0.0, "noise_density_mps2_per_rthz": 0.05, "range_g":
+      30.0}}, "simulator": "racket_impact_ros.sim", "start_ns": 0, "strings": "nylon",
+      "version": 1}'
   duration:
     nanoseconds: 3481650000
   files:
