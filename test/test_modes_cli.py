@@ -36,7 +36,7 @@ def _modes(capsys, *args):
 def test_every_mode_sits_on_a_peak_of_the_records_spectrum(tap_bag, tap_session, capsys):
     """The periodogram of the same records (a different estimator: their summed, zero-padded
     power spectra) peaks within 1 % of every identified frequency, inside a +-10 % window."""
-    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--json')
+    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--support', 'hand', '--json')
     assert rc == 0, err
     result = json.loads(out)
     assert result['impacts_detected'] == 6 and result['records_used'] == 6
@@ -59,7 +59,7 @@ def test_every_mode_sits_on_a_peak_of_the_records_spectrum(tap_bag, tap_session,
 
 def test_the_written_preset_carries_the_modes_into_the_predictor(tap_bag, tmp_path, capsys):
     out_file = tmp_path / 'racket.yaml'
-    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--write-racket', out_file)
+    rc, out, err = _modes(capsys, tap_bag, '--racket', RACKET, '--support', 'hand', '--write-racket', out_file)
     assert rc == 0, err
     printed = [float(line.split()[2]) for line in out.splitlines() if line.strip().startswith('mode ')]
     written = resolve('racket', str(out_file))
@@ -73,7 +73,7 @@ def test_the_written_preset_carries_the_modes_into_the_predictor(tap_bag, tmp_pa
     prediction = predictor.predict(ball_speed_in_mps=20.0, racket_speed_mps=10.0, location_m=0.52, support='hand',
                                    waveforms=False)
     held = [m['grip_damping_ratio'] for m in prediction.modes]
-    identified = json.loads(_modes(capsys, tap_bag, '--racket', RACKET, '--json')[1])['modes']
+    identified = json.loads(_modes(capsys, tap_bag, '--racket', RACKET, '--support', 'hand', '--json')[1])['modes']
     assert held == pytest.approx([m['damping_ratio'] for m in identified], rel=1e-3)
 
 
@@ -102,7 +102,7 @@ def test_a_free_modal_test_gives_the_frames_eigenvalues(modal_bag, tmp_path, cap
     eigen_hz = sim_frame(racket).bending_modes()[0][2:5]
     damping = load_sim_parameters().frame_for(racket.name).bending_damping_ratio
     out_file = tmp_path / 'racket.yaml'
-    rc, out, err = _modes(capsys, modal_bag, '--support', 'free', '--json', '--write-racket', out_file)
+    rc, out, err = _modes(capsys, modal_bag, '--json', '--write-racket', out_file)
     assert rc == 0, err
     modes = json.loads(out)['modes']
     assert [m['frequency_hz'] for m in modes] == pytest.approx(list(eigen_hz), rel=0.015)

@@ -58,8 +58,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument('--length', type=float, default=None,
                    help='record length (s; default 0.12 held, 0.5 freely suspended, whose lighter damping '
                         'rings for longer)')
-    p.add_argument('--support', choices=('free', 'hand'), default='hand',
-                   help='how the racket was supported during the test (default hand)')
+    p.add_argument('--support', choices=('free', 'hand'), default='free',
+                   help="how the racket was supported during the test (default free: the paper's modal test, "
+                        "whose values a racket preset holds)")
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--write-racket', metavar='FILE', default=None,
                    help='write the --racket preset with the identified modes to FILE (YAML)')
