@@ -116,8 +116,8 @@ def run(args: argparse.Namespace) -> int:
     index, sign = racket_from_sensor(axis)
     delay_ns = in_ns(pipeline.detector_config.stamp_delays_s).get(args.sensor, 0)
     shock = stream.accel[:, index[2]].astype(np.float64) * float(sign[2])
-    records, rate, skipped = tap_records(stream.times_ns - delay_ns, shock, onsets, start_s=args.start,
-                                         length_s=args.length, band_hz=tuple(args.band))
+    records, rate, skipped = tap_records(stream.times_ns - delay_ns, shock, onsets, fs_hz=stream.sample_rate_hz,
+                                         start_s=args.start, length_s=args.length, band_hz=tuple(args.band))
     if not records:
         raise UserError(f'{args.bag}: no usable impact record ({len(onsets)} impacts detected'
                         + (f'; {skipped[0]}' if skipped else '') + ')')

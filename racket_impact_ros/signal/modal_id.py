@@ -35,7 +35,10 @@ from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy import linalg as sla
 from scipy import signal as sps
+
+from racket_impact_ros.signal.window_math import sample_rate_hz
 
 #: Largest damping ratio taken for a frame mode (beyond it a pole is noise or push-back).
 MAX_DAMPING_RATIO = 0.3
@@ -90,17 +93,13 @@ def prepare_record(accel_mps2: np.ndarray, fs_hz: float, onset_index: int, *, st
     return (y[::q].copy(), fs_hz / q)
 
 
-def _hankel(y: np.ndarray, rows: int) -> np.ndarray:
-    """(rows, len(y) - rows + 1) Hankel matrix H[i, j] = y[i + j] (a strided view, copied)."""
-    return np.lib.stride_tricks.sliding_window_view(y, y.shape[0] - rows + 1)[:rows].copy()
-
-
 def shared_poles(records: Sequence[np.ndarray], order: int) -> np.ndarray:
     """Discrete poles z (complex, |z| <= 1 for decaying terms) common to ``records``
     (equal-rate sample arrays) by ESPRIT on their stacked Hankel matrices, ``order`` of them."""
     n = min(r.shape[0] for r in records)
     rows = max(order + 2, n // 3)
-    h = np.hstack([_hankel(np.asarray(r[:n], dtype=np.float64), rows) for r in records])
+    samples = [np.asarray(r, dtype=np.float64) for r in records]
+    h = np.hstack([sla.hankel(y[:rows], y[rows - 1:n]) for y in samples])   # H_r[i, j] = y_r[i + j]
     u = np.linalg.svd(h, full_matrices=False)[0][:, :order]
     phi = np.linalg.lstsq(u[:-1], u[1:], rcond=None)[0]
     return np.linalg.eigvals(phi)
@@ -181,15 +180,17 @@ def identify_modes(records: Sequence[np.ndarray], fs_hz: float, n_modes: int,
     return modes
 
 
-def tap_records(times_ns: np.ndarray, shock_mps2: np.ndarray, onsets_ns: Sequence[int], *, start_s: float = 0.008,
-                length_s: float = 0.12, band_hz: Tuple[float, float] = (40.0, 1500.0)
-                ) -> Tuple[List[np.ndarray], float, List[str]]:
+def tap_records(times_ns: np.ndarray, shock_mps2: np.ndarray, onsets_ns: Sequence[int], *,
+                fs_hz: Optional[float] = None, start_s: float = 0.008, length_s: float = 0.12,
+                band_hz: Tuple[float, float] = (40.0, 1500.0)) -> Tuple[List[np.ndarray], float, List[str]]:
     """Free-vibration records (``prepare_record``) of one sensor's shock axis (times int64 ns,
-    samples m/s^2) after each impact onset (ns). An impact is skipped, with the reason, when
-    its record would run past the stream or into the next impact, or holds a gap or a
-    non-finite sample. Returns (records m/s^2, their rate Hz, reasons); rate 0 without any."""
+    samples m/s^2, at ``fs_hz``: the stream's rate, or None for the median spacing's) after
+    each impact onset (ns). An impact is skipped, with the reason, when its record would run
+    past the stream or into the next impact, or holds a gap or a non-finite sample. Returns
+    (records m/s^2, their rate Hz, reasons); rate 0 without any."""
     times_ns = np.asarray(times_ns, dtype=np.int64)
-    fs = 1e9 / float(np.median(np.diff(times_ns))) if times_ns.shape[0] > 1 else 0.0
+    shock_mps2 = np.asarray(shock_mps2, dtype=np.float64)
+    fs = sample_rate_hz(fs_hz, times_ns * 1e-9)
     onsets = np.sort(np.asarray(onsets_ns, dtype=np.int64))
     span_ns = int(round((start_s + length_s) * 1e9))
     records, skipped, rate = [], [], 0.0
