@@ -24,7 +24,7 @@ import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -217,6 +217,23 @@ def grip_wave_travel(racket: Racket, layout: SensorLayout) -> WaveTravel:
                                  racket.face_half_length_m, layout.grip_sensor_bandwidth_hz)
 
 
+def detector_config_for(objects: Dict[str, Any], cfg: Optional[DetectorConfig] = None) -> DetectorConfig:
+    """``cfg`` (default ``DetectorConfig()``) with what the resolved presets ``objects`` (racket,
+    layout: ``PresetNames.resolve()``) say and it leaves unset: the grip's bending-wave travel,
+    the sensors' mounting axes and their stamp delays. The detector of an offline tool that
+    needs no estimate (``racket-impact modes``) is the pipeline's with this."""
+    cfg = cfg or DetectorConfig()
+    layout = objects['layout']
+    from_layout = {}
+    if cfg.primary_wave is None and cfg.primary == 'grip':
+        from_layout['primary_wave'] = grip_wave_travel(objects['racket'], layout)
+    if not cfg.shock_axes:
+        from_layout['shock_axes'] = mounted_shock_axes(layout)
+    if not cfg.stamp_delays_s:
+        from_layout['stamp_delays_s'] = stamp_delays_s(layout)
+    return dataclasses.replace(cfg, **from_layout) if from_layout else cfg
+
+
 class ImpactPipeline:
     """Detection-to-event processing for one racket/ball/strings/arm/layout."""
 
@@ -234,7 +251,7 @@ class ImpactPipeline:
         self.predictor = Predictor(**self.objects)
         self.support = support
         racket = self.objects['racket']
-        self.detector_config = self._with_layout(detector_config or DetectorConfig())
+        self.detector_config = detector_config_for(self.objects, detector_config)
         self.estimator = make_estimator(
             self.predictor,
             bounds_location_m=(racket.face_centre_from_grip_end_m - racket.face_half_length_m - 0.03,
@@ -248,19 +265,6 @@ class ImpactPipeline:
     def new_detector(self) -> ImpactDetector:
         """A fresh streaming detector with this pipeline's settings."""
         return ImpactDetector(self.detector_config)
-
-    def _with_layout(self, cfg: DetectorConfig) -> DetectorConfig:
-        """``cfg`` with what the racket and sensor layout say and it leaves unset: the grip's
-        bending-wave travel, the sensors' mounting axes and their stamp delays."""
-        layout = self.objects['layout']
-        from_layout = {}
-        if cfg.primary_wave is None and cfg.primary == 'grip':
-            from_layout['primary_wave'] = grip_wave_travel(self.objects['racket'], layout)
-        if not cfg.shock_axes:
-            from_layout['shock_axes'] = mounted_shock_axes(layout)
-        if not cfg.stamp_delays_s:
-            from_layout['stamp_delays_s'] = stamp_delays_s(layout)
-        return dataclasses.replace(cfg, **from_layout) if from_layout else cfg
 
     def estimate_window(self, window: Union[ImpactWindow, EarlyWindow],
                         truth: Optional[dict] = None) -> Optional[WindowEstimate]:

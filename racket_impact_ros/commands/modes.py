@@ -31,7 +31,7 @@ from racket_impact_ros.bag.reader import open_bag
 from racket_impact_ros.commands.common import add_map_argument, add_preset_arguments, mapping_from, presets_from
 from racket_impact_ros.errors import UserError
 from racket_impact_ros.model.properties import Racket
-from racket_impact_ros.pipeline import ImpactPipeline
+from racket_impact_ros.pipeline import detector_config_for
 from racket_impact_ros.signal.detect import detect_offline
 from racket_impact_ros.signal.modal_id import IdentifiedMode, identify_modes, tap_records
 from racket_impact_ros.signal.orientation import racket_from_sensor
@@ -102,19 +102,35 @@ def racket_preset_yaml(racket: Racket, modes: List[IdentifiedMode], damping_fact
     return yaml.safe_dump(doc, sort_keys=False)
 
 
+def _print_table(args: argparse.Namespace, n_impacts: int, n_records: int, skipped: List[str],
+                 modes: List[IdentifiedMode]) -> None:
+    """The readable output: what was analysed, the impacts skipped and why, a line per mode."""
+    print(f'{args.bag}: {n_impacts} impacts, {n_records} records of {args.length:g} s from '
+          f'{args.start:g} s after the onset ({args.sensor}; racket '
+          f'{"held in the hand" if args.support == "hand" else "freely suspended"})')
+    for line in skipped:
+        print(f'  skipped {line}')
+    for k, m in enumerate(modes, 1):
+        sd_f = '  n/a' if not math.isfinite(m.frequency_sd_hz) else f'{m.frequency_sd_hz:5.1f}'
+        sd_z = '   n/a' if not math.isfinite(m.damping_sd) else f'{m.damping_sd:.4f}'
+        print(f'  mode {k}: {m.frequency_hz:7.1f} Hz (sd {sd_f})  damping ratio {m.damping_ratio:.4f} '
+              f'(sd {sd_z})  seen alone in {m.records_seen}/{n_records}  amplitude {m.amplitude_mps2:.1f} m/s^2')
+
+
 def run(args: argparse.Namespace) -> int:
     """Identify and print the modes; returns the exit code (1: no mode found)."""
     _check(args)
-    pipeline = ImpactPipeline(presets=presets_from(args))
+    objects = presets_from(args).resolve()
+    detector = detector_config_for(objects)
     with open_bag(args.bag) as bag:
         streams = bag.read_sensor_streams(mapping_from(args) or None)
     if args.sensor not in streams:
         raise UserError(f'{args.bag}: no {args.sensor} stream (sensors: {", ".join(sorted(streams)) or "none"})')
-    onsets = [w.onset_ns for w in detect_offline(streams, pipeline.detector_config)]
+    onsets = [w.onset_ns for w in detect_offline(streams, detector)]
     stream = streams[args.sensor]
-    axis = pipeline.detector_config.shock_axes.get(args.sensor, '+z')
+    axis = detector.shock_axes.get(args.sensor, '+z')
     index, sign = racket_from_sensor(axis)
-    delay_ns = in_ns(pipeline.detector_config.stamp_delays_s).get(args.sensor, 0)
+    delay_ns = in_ns(detector.stamp_delays_s).get(args.sensor, 0)
     shock = stream.accel[:, index[2]].astype(np.float64) * float(sign[2])
     records, rate, skipped = tap_records(stream.times_ns - delay_ns, shock, onsets, fs_hz=stream.sample_rate_hz,
                                          start_s=args.start, length_s=args.length, band_hz=tuple(args.band))
@@ -122,29 +138,19 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f'{args.bag}: no usable impact record ({len(onsets)} impacts detected'
                         + (f'; {skipped[0]}' if skipped else '') + ')')
     modes = identify_modes(records, rate, args.modes, band_hz=tuple(args.band))
-    layout = pipeline.objects['layout']
-    factor = layout.hand_held_damping_factor if args.support == 'hand' else 1.0
+    factor = objects['layout'].hand_held_damping_factor if args.support == 'hand' else 1.0
     if args.json:
         print(json.dumps({'bag': str(args.bag), 'sensor': args.sensor, 'support': args.support,
                           'impacts_detected': len(onsets), 'records_used': len(records), 'skipped': skipped,
                           'analysis_rate_hz': rate, 'modes': [_mode_dict(m) for m in modes]}))
     else:
-        print(f'{args.bag}: {len(onsets)} impacts, {len(records)} records of {args.length:g} s from '
-              f'{args.start:g} s after the onset ({args.sensor}; racket '
-              f'{"held in the hand" if args.support == "hand" else "freely suspended"})')
-        for line in skipped:
-            print(f'  skipped {line}')
-        for k, m in enumerate(modes, 1):
-            sd_f = '  n/a' if not math.isfinite(m.frequency_sd_hz) else f'{m.frequency_sd_hz:5.1f}'
-            sd_z = '   n/a' if not math.isfinite(m.damping_sd) else f'{m.damping_sd:.4f}'
-            print(f'  mode {k}: {m.frequency_hz:7.1f} Hz (sd {sd_f})  damping ratio {m.damping_ratio:.4f} '
-                  f'(sd {sd_z})  seen alone in {m.records_seen}/{len(records)}  amplitude {m.amplitude_mps2:.1f} m/s^2')
+        _print_table(args, len(onsets), len(records), skipped, modes)
     if not modes:
         print(f'racket-impact modes: no mode found in {args.band[0]:g}-{args.band[1]:g} Hz', file=sys.stderr)
         return 1
     if args.write_racket:
-        text = racket_preset_yaml(pipeline.objects['racket'], modes, factor)
+        text = racket_preset_yaml(objects['racket'], modes, factor)
         Path(args.write_racket).write_text(text)
         if not args.json:
-            print(f'wrote {args.write_racket} (racket {pipeline.objects["racket"].name}, damping / {factor:g})')
+            print(f'wrote {args.write_racket} (racket {objects["racket"].name}, damping / {factor:g})')
     return 0
